@@ -1,0 +1,44 @@
+//! Subcommands of the `drillvision` program, one module each.
+
+/// An error that ends a subcommand: the message goes to stderr, the code is the exit status.
+#[derive(Debug)]
+pub struct CliError {
+    message: String,
+    code: u8,
+}
+
+#[allow(dead_code)]
+impl CliError {
+    /// A failure of the job itself (bad input file, detection failed, ...): exit status 1.
+    pub fn failed(message: impl std::fmt::Display) -> Self {
+        Self {
+            message: message.to_string(),
+            code: 1,
+        }
+    }
+
+    /// A usage error (arguments that do not make sense together): exit status 2.
+    pub fn usage(message: impl std::fmt::Display) -> Self {
+        Self {
+            message: message.to_string(),
+            code: 2,
+        }
+    }
+
+    /// The exit status for this error.
+    pub fn exit_code(&self) -> u8 {
+        self.code
+    }
+}
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl<E: std::error::Error> From<E> for CliError {
+    fn from(e: E) -> Self {
+        CliError::failed(e)
+    }
+}

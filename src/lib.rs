@@ -1,0 +1,25 @@
+//! # drillvision
+//!
+//! Reference implementation of the monocular vision system for robotic drilling of
+//! Zhu, Mei, Yan and Ke, "Development of a monocular vision system for robotic drilling",
+//! J. Zhejiang Univ. Sci. C 15(8), 2014, doi:10.1631/jzus.C1300379.
+//!
+//! A camera on the drilling end-effector looks at a pre-drilled reference hole; the offset of
+//! the hole from the *camera TCP* (the camera frame moved along its optical axis by the object
+//! distance) tells how far the robot is off, free of Abbe errors (paper Section 2.1).
+//!
+//! Map of the crate (see ARCHITECTURE.md):
+//! - [`units`]: typed quantities (mm, px, rad, mm/px) and image vs plane points;
+//! - [`image`]: the grey-level image type, decoding and atomic saving;
+//! - [`camera`]: the `Camera` trait;
+//! - [`atomic_file`]: never-half-written outputs.
+
+#![deny(missing_docs)]
+
+pub mod atomic_file;
+pub mod camera;
+pub mod image;
+pub mod units;
+
+/// The software version recorded in every output file (calibrations, records, reports).
+pub const SOFTWARE_VERSION: &str = concat!(env!("CARGO_PKG_NAME"), " ", env!("CARGO_PKG_VERSION"));

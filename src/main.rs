@@ -1,0 +1,37 @@
+//! The `drillvision` command-line program: a thin layer over the library. Each subcommand
+//! lives in its own module under `src/cli/`; errors go to stderr with a non-zero exit status.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod cli;
+
+/// Monocular vision system for robotic drilling (Zhu et al. 2014): reference implementation.
+#[derive(Parser, Debug)]
+#[command(name = "drillvision", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands; each variant's arguments and behaviour live in `src/cli/<name>.rs`.
+#[derive(Subcommand, Debug)]
+enum Command {}
+
+/// Runs one subcommand. Each arm delegates to its module's `run`.
+fn run(command: Command) -> Result<ExitCode, cli::CliError> {
+    match command {}
+}
+
+// The empty `Command` enum makes `main` unreachable until the first subcommand lands.
+#[allow(unreachable_code, unused_variables)]
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli.command) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("drillvision: error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
