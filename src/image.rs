@@ -264,7 +264,11 @@ impl GreyImage {
         })?;
         match format {
             image::ImageFormat::Png | image::ImageFormat::Tiff | image::ImageFormat::Pnm => {}
-            other => return Err(format!("{other:?} images are not supported; use PNG, TIFF or PGM")),
+            other => {
+                return Err(format!(
+                    "{other:?} images are not supported; use PNG, TIFF or PGM"
+                ))
+            }
         }
         let decoded = image::load_from_memory_with_format(bytes, format)
             .map_err(|e| format!("{e} (truncated or corrupt file?)"))?;
@@ -341,11 +345,19 @@ mod tests {
         ));
         assert!(matches!(
             GreyImage::new(2, 2, BitDepth::Eight, vec![0; 3]),
-            Err(ImageError::BufferSize { expected: 4, actual: 3, .. })
+            Err(ImageError::BufferSize {
+                expected: 4,
+                actual: 3,
+                ..
+            })
         ));
         assert!(matches!(
             GreyImage::new(2, 1, BitDepth::Eight, vec![0, 256]),
-            Err(ImageError::ValueOutOfRange { value: 256, index: 1, .. })
+            Err(ImageError::ValueOutOfRange {
+                value: 256,
+                index: 1,
+                ..
+            })
         ));
         assert!(GreyImage::new(2, 1, BitDepth::Sixteen, vec![0, 65535]).is_ok());
     }

@@ -12,13 +12,16 @@
 //! - [`units`]: typed quantities (mm, px, rad, mm/px) and image vs plane points;
 //! - [`image`]: the grey-level image type, decoding and atomic saving;
 //! - [`camera`]: the `Camera` trait;
-//! - [`atomic_file`]: never-half-written outputs.
+//! - [`atomic_file`]: never-half-written outputs;
+//! - [`uncertainty`]: Monte Carlo (JCGM 101/102) and GUM uncertainty evaluation, the vision
+//!   system's error model and budgets.
 
 #![deny(missing_docs)]
 
 pub mod atomic_file;
 pub mod camera;
 pub mod image;
+pub mod uncertainty;
 pub mod units;
 
 /// The software version recorded in every output file (calibrations, records, reports).
