@@ -15,13 +15,19 @@
 //! - [`atomic_file`]: never-half-written outputs;
 //! - [`uncertainty`]: Monte Carlo (JCGM 101/102) and GUM uncertainty evaluation, the vision
 //!   system's error model and budgets.
+//! - [`calib`]: the board calibration (Section 4);
+//! - [`robot`]: the `Robot` and light-source traits and the simulated robot;
+//! - [`measure`]: measurement, feature search, XML records and compensation (Section 2.2).
 
 #![deny(missing_docs)]
 
 pub mod atomic_file;
+pub mod calib;
 pub mod camera;
 pub mod image;
 pub mod uncertainty;
+pub mod measure;
+pub mod robot;
 pub mod units;
 
 /// The software version recorded in every output file (calibrations, records, reports).

@@ -1,0 +1,426 @@
+//! The calibration result and its file: what `calibrate` writes and `measure` reads. The file
+//! is JSON; it records the parameters, the hand-eye matrix, the per-hole residuals, the
+//! covariance (least-squares method), and where it came from: the board, the image (path and
+//! SHA-256), the image size and the software version.
+
+use super::{fit, grid, Board, CalibError, CameraParameters};
+use crate::units::{Millimetres, MmPerPixel, PixelPoint, PlanePoint, Radians};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::path::Path;
+
+/// The format tag written in every calibration file.
+pub const CALIBRATION_FORMAT: &str = "drillvision-calibration/1";
+
+/// Default limit on a hole's residual before it is reported as misplaced, px.
+pub const DEFAULT_MAX_RESIDUAL_PX: f64 = 2.0;
+
+/// How the five parameters are computed.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// The paper's closed forms, eqs. (9)-(13): x0, y0 from hole 5, alpha from holes 5-6, k_x,
+    /// k_y as the mean of the six adjacent-pair ratios (biased as 1/cos(alpha)).
+    Paper,
+    /// The least-squares estimate from all nine centres, with covariance (no alpha bias).
+    LeastSquares,
+}
+
+impl Method {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Paper => "paper",
+            Method::LeastSquares => "least-squares",
+        }
+    }
+}
+
+/// Identity of the board image a calibration came from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ImageIdentity {
+    /// The path given (informative).
+    pub path: String,
+    /// SHA-256 of the file bytes (or of the raw pixels for an in-memory image), hex.
+    pub sha256: String,
+}
+
+impl ImageIdentity {
+    /// The identity of a file's bytes.
+    pub fn of_bytes(path: impl Into<String>, bytes: &[u8]) -> Self {
+        Self {
+            path: path.into(),
+            sha256: hex(&Sha256::digest(bytes)),
+        }
+    }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// One hole of the board as calibrated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HoleResidual {
+    /// Hole number 1..9 (row-major).
+    pub id: usize,
+    /// Detected centre in full-image pixels.
+    pub centre_px: [f64; 2],
+    /// Detected minus model position, px (u, v).
+    pub residual_px: [f64; 2],
+    /// The same in mm at the camera TCP (k_x du, k_y dv).
+    pub residual_mm: [f64; 2],
+}
+
+/// Covariance of the least-squares estimate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Covariance {
+    /// Parameter order of the matrix.
+    pub order: [String; 5],
+    /// Units of the parameters in that order.
+    pub units: [String; 5],
+    /// The 5x5 matrix, row-major.
+    pub matrix: [[f64; 5]; 5],
+    /// Unbiased standard deviation of one detected pixel coordinate, px.
+    pub sigma_px: f64,
+}
+
+/// A calibration of the vision system: camera scales, the camera TCP relative to the board,
+/// the hand-eye matrix, and where it came from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// Always [`CALIBRATION_FORMAT`].
+    pub format: String,
+    /// How the parameters were computed.
+    pub method: Method,
+    /// k_x, mm per pixel along u.
+    pub kx_mm_per_px: f64,
+    /// k_y, mm per pixel along v.
+    pub ky_mm_per_px: f64,
+    /// x0 of eq. (9): origin of frame I in the camera TCP frame, mm.
+    pub x0_mm: f64,
+    /// y0 of eq. (9), mm.
+    pub y0_mm: f64,
+    /// alpha of eqs. (7), (10), (11), rad.
+    pub alpha_rad: f64,
+    /// `T_D_T` of eq. (8): the camera TCP in the drill TCP frame, 4x4 row-major (mm).
+    pub hand_eye: [[f64; 4]; 4],
+    /// RMS of the 18 pixel residuals, px.
+    pub residual_rms_px: f64,
+    /// The nine holes with their residuals.
+    pub holes: Vec<HoleResidual>,
+    /// Covariance of (k_x, k_y, alpha, x0, y0) for the least-squares method, else null.
+    pub covariance: Option<Covariance>,
+    /// Width of the calibrated images, px.
+    pub image_width: usize,
+    /// Height of the calibrated images, px.
+    pub image_height: usize,
+    /// The board used.
+    pub board: Board,
+    /// The board image used.
+    pub image: ImageIdentity,
+    /// The software that computed it.
+    pub software_version: String,
+    /// When it was computed, UTC, RFC 3339.
+    pub created_utc: String,
+}
+
+impl Calibration {
+    /// Calibrates from detected board-hole centres (full-image pixels, any order) of an image
+    /// of `width` x `height` pixels.
+    ///
+    /// The centres are ordered into the grid ([`grid::order_grid`]), the parameters computed by
+    /// `method`, and every hole's residual checked against `max_residual_px`.
+    pub fn from_centres(
+        centres: &[PixelPoint],
+        width: usize,
+        height: usize,
+        board: &Board,
+        method: Method,
+        max_residual_px: f64,
+        image: ImageIdentity,
+    ) -> Result<Self, CalibError> {
+        if width < 2 || height < 2 {
+            return Err(CalibError::Image(format!(
+                "image size {width}x{height} is too small"
+            )));
+        }
+        let ordered = grid::order_grid(centres)?;
+        let c = PixelPoint::image_centre(width, height);
+        //= spec/calibration.md#parameters
+        //# Hole centres MUST be taken relative to the image centre ((W-1)/2, (H-1)/2) before
+        //# the parameters are computed.
+        let rel = ordered.map(|p| p - c);
+        let (params, covariance) = match method {
+            Method::LeastSquares => {
+                let f = fit::least_squares(&rel, &board.holes)?;
+                let cov = Covariance {
+                    order: ["kx", "ky", "alpha", "x0", "y0"].map(String::from),
+                    units: ["mm/px", "mm/px", "rad", "mm", "mm"].map(String::from),
+                    matrix: f.covariance,
+                    sigma_px: f.sigma_px,
+                };
+                (f.params, Some(cov))
+            }
+            Method::Paper => (paper_parameters(&rel, board)?, None),
+        };
+        let mut holes = Vec::with_capacity(9);
+        let mut ss = 0.0;
+        for i in 0..9 {
+            let m = params.project(board.holes[i]);
+            let (du, dv) = (rel[i].u - m.u, rel[i].v - m.v);
+            ss += du * du + dv * dv;
+            holes.push(HoleResidual {
+                id: i + 1,
+                centre_px: [ordered[i].u, ordered[i].v],
+                residual_px: [du, dv],
+                residual_mm: [du * params.kx.value(), dv * params.ky.value()],
+            });
+        }
+        //= spec/calibration.md#residuals
+        //# A hole whose residual exceeds the residual limit MUST make the calibration fail with
+        //# an error naming the hole and its residual.
+        if let Some(worst) = holes.iter().max_by(|a, b| {
+            a.residual_px[0]
+                .hypot(a.residual_px[1])
+                .total_cmp(&b.residual_px[0].hypot(b.residual_px[1]))
+        }) {
+            let r = worst.residual_px[0].hypot(worst.residual_px[1]);
+            if r > max_residual_px || !r.is_finite() {
+                return Err(CalibError::Misplaced {
+                    hole: worst.id,
+                    residual_px: r,
+                    limit_px: max_residual_px,
+                });
+            }
+        }
+        Ok(Self {
+            format: CALIBRATION_FORMAT.to_string(),
+            method,
+            kx_mm_per_px: params.kx.value(),
+            ky_mm_per_px: params.ky.value(),
+            x0_mm: params.x0.value(),
+            y0_mm: params.y0.value(),
+            alpha_rad: params.alpha.value(),
+            hand_eye: hand_eye_matrix(&params, board.mandril_offset),
+            residual_rms_px: (ss / 18.0).sqrt(),
+            holes,
+            covariance,
+            image_width: width,
+            image_height: height,
+            //= spec/calibration.md#calibration-file
+            //# The calibration file MUST record the board, the SHA-256 of the board image and the
+            //# software version.
+            board: board.clone(),
+            image,
+            software_version: crate::SOFTWARE_VERSION.to_string(),
+            created_utc: utc_now_rfc3339(),
+        })
+    }
+
+    /// The five parameters.
+    pub fn parameters(&self) -> CameraParameters {
+        CameraParameters {
+            kx: MmPerPixel(self.kx_mm_per_px),
+            ky: MmPerPixel(self.ky_mm_per_px),
+            alpha: Radians(self.alpha_rad),
+            x0: Millimetres(self.x0_mm),
+            y0: Millimetres(self.y0_mm),
+        }
+    }
+
+    /// A short identity for records: method, image hash prefix and creation time.
+    pub fn identity(&self) -> String {
+        format!(
+            "{} sha256:{} {}",
+            self.method.name(),
+            &self.image.sha256[..self.image.sha256.len().min(16)],
+            self.created_utc
+        )
+    }
+
+    /// A full-image pixel -> the point at the camera TCP (mm), eq. (3) with k_x, k_y:
+    /// `(k_x (u - u_c), k_y (v - v_c))`.
+    pub fn pixel_to_tcp(&self, p: PixelPoint) -> PlanePoint {
+        let c = PixelPoint::image_centre(self.image_width, self.image_height);
+        PlanePoint::new(
+            self.kx_mm_per_px * (p.u - c.u),
+            self.ky_mm_per_px * (p.v - c.v),
+        )
+    }
+
+    /// A point in the camera TCP XY plane -> the drill TCP frame, through the hand-eye `T_D_T`.
+    pub fn tcp_to_drill(&self, p: PlanePoint) -> PlanePoint {
+        let m = &self.hand_eye;
+        PlanePoint::new(
+            m[0][0] * p.x + m[0][1] * p.y + m[0][3],
+            m[1][0] * p.x + m[1][1] * p.y + m[1][3],
+        )
+    }
+
+    /// Checks a calibration read from a file.
+    fn validate(&self) -> Result<(), String> {
+        if self.format != CALIBRATION_FORMAT {
+            return Err(format!(
+                "format is {:?}, expected {CALIBRATION_FORMAT:?}",
+                self.format
+            ));
+        }
+        for (name, v) in [
+            ("kx_mm_per_px", self.kx_mm_per_px),
+            ("ky_mm_per_px", self.ky_mm_per_px),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} = {v} is not a positive finite scale"));
+            }
+        }
+        for (name, v) in [
+            ("x0_mm", self.x0_mm),
+            ("y0_mm", self.y0_mm),
+            ("alpha_rad", self.alpha_rad),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("{name} = {v} is not finite"));
+            }
+        }
+        if self.hand_eye.iter().flatten().any(|v| !v.is_finite()) {
+            return Err("hand_eye has a non-finite entry".into());
+        }
+        if self.image_width < 2 || self.image_height < 2 {
+            return Err(format!(
+                "image size {}x{} is too small",
+                self.image_width, self.image_height
+            ));
+        }
+        Ok(())
+    }
+
+    /// The calibration as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a calibration always serialises")
+    }
+
+    /// Writes the calibration file atomically.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), CalibError> {
+        let path = path.as_ref();
+        //= spec/calibration.md#calibration-file
+        //# The calibration file MUST be written atomically (temporary file in the same folder,
+        //# then rename), so that it is either complete or absent.
+        crate::atomic_file::write(path, self.to_json().as_bytes()).map_err(|e| {
+            CalibError::CalibrationFile {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            }
+        })
+    }
+
+    /// Reads and checks a calibration file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, CalibError> {
+        let path = path.as_ref();
+        let err = |message: String| CalibError::CalibrationFile {
+            path: path.display().to_string(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let c: Calibration = serde_json::from_str(&text).map_err(|e| err(e.to_string()))?;
+        c.validate().map_err(err)?;
+        Ok(c)
+    }
+}
+
+/// The paper's closed forms, eqs. (9)-(13), from centres relative to the image centre.
+//= spec/calibration.md#parameters
+//# The paper method MUST compute x0, y0 by eq. (9), alpha by eqs. (10)-(11) from holes 5 and 6,
+//# and k_x, k_y as the means of the six adjacent-pair ratios of eqs. (12)-(13).
+fn paper_parameters(rel: &[PixelPoint; 9], board: &Board) -> Result<CameraParameters, CalibError> {
+    // eqs. (12)-(13): six horizontal and six vertical adjacent pairs.
+    let mut kx = 0.0;
+    let mut ky = 0.0;
+    for r in 0..3 {
+        for c in 0..2 {
+            let (a, b) = (r * 3 + c, r * 3 + c + 1);
+            kx += (board.holes[b].x - board.holes[a].x) / (rel[b].u - rel[a].u);
+        }
+    }
+    for c in 0..3 {
+        for r in 0..2 {
+            let (a, b) = (r * 3 + c, (r + 1) * 3 + c);
+            ky += (board.holes[b].y - board.holes[a].y) / (rel[b].v - rel[a].v);
+        }
+    }
+    let (kx, ky) = (kx / 6.0, ky / 6.0);
+    // eqs. (9)-(11)
+    let x0 = kx * rel[4].u;
+    let y0 = ky * rel[4].v;
+    let alpha = (ky * (rel[5].v - rel[4].v)).atan2(kx * (rel[5].u - rel[4].u));
+    if !(kx.is_finite() && ky.is_finite() && kx > 0.0 && ky > 0.0 && alpha.is_finite()) {
+        return Err(CalibError::Degenerate {
+            reason: format!("eqs. (12)-(13) gave k_x = {kx}, k_y = {ky}"),
+        });
+    }
+    Ok(CameraParameters {
+        kx: MmPerPixel(kx),
+        ky: MmPerPixel(ky),
+        alpha: Radians(alpha),
+        x0: Millimetres(x0),
+        y0: Millimetres(y0),
+    })
+}
+
+/// `T_D_T` of eq. (8) = eq. (6) * eq. (7)^-1, 4x4 row-major.
+pub fn hand_eye_matrix(p: &CameraParameters, l: Millimetres) -> [[f64; 4]; 4] {
+    let (s, c) = p.alpha.value().sin_cos();
+    let (x0, y0, l) = (p.x0.value(), p.y0.value(), l.value());
+    //= spec/calibration.md#hand-eye
+    //# The hand-eye matrix MUST be T_D_T of eq. (8), the pose of the camera TCP in the drill
+    //# TCP frame, equal to eq. (6) times the inverse of eq. (7).
+    [
+        [c, s, 0.0, -(x0 * c + y0 * s)],
+        [-s, c, 0.0, -l - (y0 * c - x0 * s)],
+        [0.0, 0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
+}
+
+/// Now, UTC, as `YYYY-MM-DDTHH:MM:SSZ`.
+pub fn utc_now_rfc3339() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    format_unix_utc(secs)
+}
+
+/// Seconds since 1970-01-01T00:00:00Z as `YYYY-MM-DDTHH:MM:SSZ` (proleptic Gregorian).
+pub fn format_unix_utc(secs: u64) -> String {
+    let days = (secs / 86400) as i64;
+    let rem = secs % 86400;
+    // Howard Hinnant's civil_from_days.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        (rem / 60) % 60,
+        rem % 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unix_time_formats_as_rfc3339() {
+        assert_eq!(format_unix_utc(0), "1970-01-01T00:00:00Z");
+        assert_eq!(format_unix_utc(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(format_unix_utc(1_800_000_000), "2027-01-15T08:00:00Z");
+    }
+}

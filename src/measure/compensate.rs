@@ -1,0 +1,380 @@
+//! Compensation of nominal drilling positions from measured reference holes (paper Section 2.2,
+//! after Zhu et al. 2013): the measured positions of two or more reference holes define a
+//! plane transform from nominal to actual, which then corrects the nominal positions of the
+//! holes to be drilled.
+//!
+//! - Two holes: the exact similarity (rotation, uniform scale, translation) that maps both
+//!   nominal positions onto the measured ones.
+//! - Three or more: the least-squares rigid (rotation + translation, Kabsch/Umeyama without
+//!   scale), similarity (Umeyama 1991) or affine (linear least squares) transform, with every
+//!   reference hole's residual and a report of the holes whose residual exceeds the outlier
+//!   limit.
+//!
+//! All points are [`PlanePoint`]s (mm) in one plane frame of the workpiece; see
+//! [`PlaneFrame`] for taking 3-D world points to such a frame and back.
+
+use crate::units::PlanePoint;
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// What went wrong in compensation.
+#[derive(Debug, thiserror::Error)]
+pub enum CompensateError {
+    /// Too few reference holes for the model.
+    #[error("{model} compensation needs at least {needed} reference holes, got {got}")]
+    TooFewHoles {
+        /// The model asked for.
+        model: &'static str,
+        /// Its minimum.
+        needed: usize,
+        /// How many were given.
+        got: usize,
+    },
+    /// The reference holes do not determine the transform (coincident or collinear).
+    #[error("reference holes are degenerate: {0}")]
+    Degenerate(String),
+    /// A coordinate is not finite.
+    #[error("{0}")]
+    NotFinite(String),
+}
+
+/// The transform model of the compensation.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Model {
+    /// Rotation and translation.
+    Rigid,
+    /// Rotation, uniform scale and translation.
+    Similarity,
+    /// General affine map (needs three non-collinear holes).
+    Affine,
+}
+
+impl Model {
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Rigid => "rigid",
+            Model::Similarity => "similarity",
+            Model::Affine => "affine",
+        }
+    }
+}
+
+/// A plane transform `p' = A p + t`.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Transform2 {
+    /// The linear part, row-major.
+    pub a: [[f64; 2]; 2],
+    /// The translation, mm.
+    pub t: [f64; 2],
+}
+
+impl Transform2 {
+    /// Applies the transform.
+    pub fn apply(&self, p: PlanePoint) -> PlanePoint {
+        PlanePoint::new(
+            self.a[0][0] * p.x + self.a[0][1] * p.y + self.t[0],
+            self.a[1][0] * p.x + self.a[1][1] * p.y + self.t[1],
+        )
+    }
+
+    /// Rotation angle of the linear part (rad), `atan2(a10 - a01, a00 + a11)`.
+    pub fn rotation_rad(&self) -> f64 {
+        (self.a[1][0] - self.a[0][1]).atan2(self.a[0][0] + self.a[1][1])
+    }
+
+    fn from(a: Matrix2<f64>, t: Vector2<f64>) -> Self {
+        Self {
+            a: [[a[(0, 0)], a[(0, 1)]], [a[(1, 0)], a[(1, 1)]]],
+            t: [t[0], t[1]],
+        }
+    }
+}
+
+/// The fitted compensation with its residuals.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Compensation {
+    /// The model actually used (two holes always give the exact similarity).
+    pub model: Model,
+    /// Nominal -> actual.
+    pub transform: Transform2,
+    /// Measured minus transformed nominal, per reference hole (mm).
+    pub residuals_mm: Vec<[f64; 2]>,
+    /// RMS of the residual lengths, mm.
+    pub rms_mm: f64,
+    /// Indices of the reference holes whose residual length exceeds the outlier limit.
+    pub outliers: Vec<usize>,
+    /// The outlier limit used, mm.
+    pub outlier_limit_mm: f64,
+}
+
+impl Compensation {
+    /// The compensated (corrected) drilling position of a nominal hole.
+    pub fn correct(&self, nominal: PlanePoint) -> PlanePoint {
+        self.transform.apply(nominal)
+    }
+}
+
+/// Fits the compensation from the nominal and measured (actual) positions of the reference
+/// holes, in the same order. `model` is used for three or more holes; two holes always give
+/// the exact similarity. Residuals longer than `outlier_limit_mm` are reported as outliers.
+pub fn fit(
+    nominal: &[PlanePoint],
+    measured: &[PlanePoint],
+    model: Model,
+    outlier_limit_mm: f64,
+) -> Result<Compensation, CompensateError> {
+    if nominal.len() != measured.len() {
+        return Err(CompensateError::Degenerate(format!(
+            "{} nominal positions but {} measured ones",
+            nominal.len(),
+            measured.len()
+        )));
+    }
+    if let Some(i) =
+        (0..nominal.len()).find(|&i| !nominal[i].is_finite() || !measured[i].is_finite())
+    {
+        return Err(CompensateError::NotFinite(format!(
+            "reference hole {i} has a non-finite coordinate"
+        )));
+    }
+    let n = nominal.len();
+    //= spec/compensation.md#models
+    //# With two reference holes the compensation MUST be the exact similarity that maps both
+    //# nominal positions onto the measured ones.
+    let (used, tr) = if n == 2 {
+        (Model::Similarity, umeyama(nominal, measured, true)?)
+    } else {
+        let needed = 3;
+        if n < needed {
+            return Err(CompensateError::TooFewHoles {
+                model: model.name(),
+                needed: if n < 2 { 2 } else { needed },
+                got: n,
+            });
+        }
+        //= spec/compensation.md#models
+        //# With three or more reference holes the compensation MUST be the least-squares
+        //# transform of the chosen model (rigid, similarity or affine).
+        let t = match model {
+            Model::Rigid => umeyama(nominal, measured, false)?,
+            Model::Similarity => umeyama(nominal, measured, true)?,
+            Model::Affine => affine(nominal, measured)?,
+        };
+        (model, t)
+    };
+    let residuals_mm: Vec<[f64; 2]> = nominal
+        .iter()
+        .zip(measured)
+        .map(|(p, q)| {
+            let r = *q - tr.apply(*p);
+            [r.x, r.y]
+        })
+        .collect();
+    let rms_mm = (residuals_mm
+        .iter()
+        .map(|r| r[0] * r[0] + r[1] * r[1])
+        .sum::<f64>()
+        / n as f64)
+        .sqrt();
+    //= spec/compensation.md#residuals
+    //# Every reference hole's residual MUST be reported, and a hole whose residual length
+    //# exceeds the outlier limit MUST be listed as an outlier.
+    let outliers = residuals_mm
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r[0].hypot(r[1]) > outlier_limit_mm)
+        .map(|(i, _)| i)
+        .collect();
+    Ok(Compensation {
+        model: used,
+        transform: tr,
+        residuals_mm,
+        rms_mm,
+        outliers,
+        outlier_limit_mm,
+    })
+}
+
+fn centroid(p: &[PlanePoint]) -> Vector2<f64> {
+    let n = p.len() as f64;
+    Vector2::new(
+        p.iter().map(|q| q.x).sum::<f64>() / n,
+        p.iter().map(|q| q.y).sum::<f64>() / n,
+    )
+}
+
+/// Umeyama (1991): the least-squares rotation (+ uniform scale) and translation.
+fn umeyama(
+    from: &[PlanePoint],
+    to: &[PlanePoint],
+    with_scale: bool,
+) -> Result<Transform2, CompensateError> {
+    let (cf, ct) = (centroid(from), centroid(to));
+    let mut sxx = 0.0;
+    let mut cov = Matrix2::<f64>::zeros();
+    for (p, q) in from.iter().zip(to) {
+        let a = Vector2::new(p.x, p.y) - cf;
+        let b = Vector2::new(q.x, q.y) - ct;
+        sxx += a.norm_squared();
+        cov += b * a.transpose();
+    }
+    if sxx <= 1e-18 {
+        return Err(CompensateError::Degenerate(
+            "all nominal reference positions coincide".into(),
+        ));
+    }
+    // In 2-D the optimal rotation angle is atan2(c10 - c01, c00 + c11).
+    let theta = (cov[(1, 0)] - cov[(0, 1)]).atan2(cov[(0, 0)] + cov[(1, 1)]);
+    let (s, c) = theta.sin_cos();
+    let r = Matrix2::new(c, -s, s, c);
+    let scale = if with_scale {
+        (r.transpose() * cov).trace() / sxx
+    } else {
+        1.0
+    };
+    let a = r * scale;
+    Ok(Transform2::from(a, ct - a * cf))
+}
+
+fn affine(from: &[PlanePoint], to: &[PlanePoint]) -> Result<Transform2, CompensateError> {
+    let mut ata = Matrix3::<f64>::zeros();
+    let mut atx = Vector3::<f64>::zeros();
+    let mut aty = Vector3::<f64>::zeros();
+    for (p, q) in from.iter().zip(to) {
+        let r = Vector3::new(p.x, p.y, 1.0);
+        ata += r * r.transpose();
+        atx += r * q.x;
+        aty += r * q.y;
+    }
+    let svd = ata.svd(false, false);
+    let smax = svd.singular_values.max();
+    let smin = svd.singular_values.min();
+    if smin <= 1e-12 * smax.max(1.0) {
+        return Err(CompensateError::Degenerate(
+            "affine compensation needs three non-collinear reference holes".into(),
+        ));
+    }
+    let lu = ata.lu();
+    let (Some(x), Some(y)) = (lu.solve(&atx), lu.solve(&aty)) else {
+        return Err(CompensateError::Degenerate(
+            "the affine normal equations are singular".into(),
+        ));
+    };
+    Ok(Transform2::from(
+        Matrix2::new(x[0], x[1], y[0], y[1]),
+        Vector2::new(x[2], y[2]),
+    ))
+}
+
+/// A plane frame of the workpiece in 3-D world coordinates: an origin and two orthonormal axes.
+/// Points go to the plane by projection and come back on the plane.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlaneFrame {
+    /// Origin, world mm.
+    pub origin: [f64; 3],
+    /// First axis (unit).
+    pub e1: [f64; 3],
+    /// Second axis (unit, orthogonal to e1).
+    pub e2: [f64; 3],
+}
+
+impl PlaneFrame {
+    /// The best-fit plane (principal axes) of the given world points: three or more
+    /// non-collinear points; with exactly two, the plane containing their line and the world
+    /// axis least parallel to it.
+    pub fn fit(points: &[[f64; 3]]) -> Result<Self, CompensateError> {
+        if points.len() < 2 {
+            return Err(CompensateError::TooFewHoles {
+                model: "plane",
+                needed: 2,
+                got: points.len(),
+            });
+        }
+        let n = points.len() as f64;
+        let c = points
+            .iter()
+            .fold(Vector3::zeros(), |acc, p| acc + Vector3::from(*p))
+            / n;
+        let mut m = Matrix3::<f64>::zeros();
+        for p in points {
+            let d = Vector3::from(*p) - c;
+            m += d * d.transpose();
+        }
+        let eig = m.symmetric_eigen();
+        let mut idx = [0usize, 1, 2];
+        idx.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+        let e1: Vector3<f64> = eig.eigenvectors.column(idx[0]).into();
+        if eig.eigenvalues[idx[0]] <= 1e-18 {
+            return Err(CompensateError::Degenerate(
+                "reference holes coincide".into(),
+            ));
+        }
+        let e2: Vector3<f64> =
+            if points.len() >= 3 && eig.eigenvalues[idx[1]] > 1e-9 * eig.eigenvalues[idx[0]] {
+                eig.eigenvectors.column(idx[1]).into()
+            } else {
+                let axis = [Vector3::x(), Vector3::y(), Vector3::z()]
+                    .into_iter()
+                    .min_by(|a, b| a.dot(&e1).abs().total_cmp(&b.dot(&e1).abs()))
+                    .expect("three axes");
+                (axis - e1 * axis.dot(&e1)).normalize()
+            };
+        Ok(Self {
+            origin: c.into(),
+            e1: e1.into(),
+            e2: e2.into(),
+        })
+    }
+
+    /// World point -> plane coordinates.
+    pub fn to_plane(&self, p: [f64; 3]) -> PlanePoint {
+        let d = Vector3::from(p) - Vector3::from(self.origin);
+        PlanePoint::new(
+            d.dot(&Vector3::from(self.e1)),
+            d.dot(&Vector3::from(self.e2)),
+        )
+    }
+
+    /// In-plane displacement of the world point `p` to the plane point `q`, keeping `p`'s
+    /// distance from the plane (the drill-axis component is not compensated).
+    pub fn move_in_plane(&self, p: [f64; 3], q: PlanePoint) -> [f64; 3] {
+        let here = self.to_plane(p);
+        let d = q - here;
+        (Vector3::from(p) + Vector3::from(self.e1) * d.x + Vector3::from(self.e2) * d.y).into()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sim(p: PlanePoint, th: f64, s: f64, t: (f64, f64)) -> PlanePoint {
+        let (sn, c) = th.sin_cos();
+        PlanePoint::new(
+            s * (c * p.x - sn * p.y) + t.0,
+            s * (sn * p.x + c * p.y) + t.1,
+        )
+    }
+
+    //= spec/compensation.md#models
+    //= type=test
+    //# With two reference holes the compensation MUST be the exact similarity that maps both
+    //# nominal positions onto the measured ones.
+    #[test]
+    fn two_holes_give_the_exact_similarity() {
+        let nom = [PlanePoint::new(0.0, 0.0), PlanePoint::new(400.0, 100.0)];
+        let act = nom.map(|p| sim(p, 0.002, 1.0003, (0.4, -0.3)));
+        let c = fit(&nom, &act, Model::Rigid, 0.1).unwrap();
+        assert_eq!(c.model, Model::Similarity);
+        assert!(c.rms_mm < 1e-9);
+        let q = PlanePoint::new(200.0, 300.0);
+        assert!(
+            c.correct(q)
+                .distance(sim(q, 0.002, 1.0003, (0.4, -0.3)))
+                .value()
+                < 1e-9
+        );
+    }
+}

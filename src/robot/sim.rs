@@ -1,0 +1,311 @@
+//! A simulated robot with pose errors, seeded and deterministic.
+//!
+//! Error model (stated so the experiment's numbers can be read):
+//! - *Per-target error*: a move to a pose farther than `target_radius_mm` from the previous one
+//!   goes to a new target. Its actual pose is `T_B_D_actual = T_B_D_commanded * E(delta, eps)`,
+//!   where `E` is the exact rigid transform with translation `delta` (mm) and rotation vector
+//!   `eps` (rad), both in the tool frame. `(delta, eps)` is taken from the configured
+//!   [`TargetError`] whose centre is nearest (within `target_radius_mm`), otherwise drawn from
+//!   N(0, `delta_sigma_mm`²) and N(0, `eps_sigma_rad`²) per axis.
+//! - *Small moves* (within `target_radius_mm`) are executed relative to the actual pose: the
+//!   actual displacement is the commanded one times `motion_scale`, plus a translation error
+//!   N(0, (`small_move_fraction` * |d|)²) per axis.
+//! - *Repeatability*: every move adds N(0, `repeatability_mm`²) per axis to the translation.
+//!
+//! `motion_scale` = 1 is a healthy robot; other values model a robot that does not move as
+//! commanded (0 = stuck), for the tests of the measurement loop's safety checks.
+
+use super::{Pose, Robot, RobotError};
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// A pose error `(delta, eps)` in the tool frame: translation in mm, rotation vector in rad.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct PoseError {
+    /// Translation error (mm), tool frame.
+    pub delta: [f64; 3],
+    /// Rotation error as a rotation vector (rad), tool frame.
+    pub eps: [f64; 3],
+}
+
+impl PoseError {
+    /// No error.
+    pub const ZERO: PoseError = PoseError {
+        delta: [0.0; 3],
+        eps: [0.0; 3],
+    };
+
+    /// The exact rigid transform `E(delta, eps)`.
+    pub fn transform(&self) -> Pose {
+        Pose::from_parts(
+            Translation3::new(self.delta[0], self.delta[1], self.delta[2]),
+            UnitQuaternion::from_scaled_axis(Vector3::new(self.eps[0], self.eps[1], self.eps[2])),
+        )
+    }
+}
+
+/// A configured error for the poses near one target.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct TargetError {
+    /// Position of the target (drill TCP origin in the base frame), mm.
+    pub centre: [f64; 3],
+    /// The pose error there.
+    pub error: PoseError,
+}
+
+/// Configuration of the simulated robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimRobotConfig {
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// Configured per-target errors.
+    pub targets: Vec<TargetError>,
+    /// Moves shorter than this stay at the same target (small moves), mm.
+    pub target_radius_mm: f64,
+    /// Standard deviation of drawn per-target translation errors, mm per axis.
+    pub delta_sigma_mm: f64,
+    /// Standard deviation of drawn per-target rotation errors, rad per axis.
+    pub eps_sigma_rad: f64,
+    /// Repeatability: standard deviation of the translation noise of every move, mm per axis.
+    pub repeatability_mm: f64,
+    /// Small-move error: standard deviation per axis as a fraction of the move length.
+    pub small_move_fraction: f64,
+    /// Factor on every commanded small move (1 = healthy, 0 = stuck).
+    pub motion_scale: f64,
+    /// Largest accepted translation of one move, mm (the controller refuses longer moves).
+    pub max_move_mm: f64,
+}
+
+impl Default for SimRobotConfig {
+    /// An industrial robot with typical figures: absolute errors of 0.5 mm and 0.5 mrad (1 sigma
+    /// per axis), 0.01 mm repeatability, 0.02 % small-move error.
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            targets: vec![],
+            target_radius_mm: 120.0,
+            delta_sigma_mm: 0.5,
+            eps_sigma_rad: 0.5e-3,
+            repeatability_mm: 0.01,
+            small_move_fraction: 2e-4,
+            motion_scale: 1.0,
+            max_move_mm: 5000.0,
+        }
+    }
+}
+
+impl SimRobotConfig {
+    /// Checks every field; the error names the bad one.
+    pub fn validate(&self) -> Result<(), RobotError> {
+        let bad = |name: &str, v: f64| {
+            Err(RobotError::InvalidMotion(format!(
+                "simulated robot: {name} = {v} must be finite and non-negative"
+            )))
+        };
+        for (name, v) in [
+            ("target_radius_mm", self.target_radius_mm),
+            ("delta_sigma_mm", self.delta_sigma_mm),
+            ("eps_sigma_rad", self.eps_sigma_rad),
+            ("repeatability_mm", self.repeatability_mm),
+            ("small_move_fraction", self.small_move_fraction),
+            ("motion_scale", self.motion_scale),
+            ("max_move_mm", self.max_move_mm),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return bad(name, v);
+            }
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug)]
+struct State {
+    config: SimRobotConfig,
+    rng: ChaCha8Rng,
+    commanded: Pose,
+    actual: Pose,
+    moves: usize,
+}
+
+/// The simulated robot; clones share one robot (the simulated camera keeps a clone to see the
+/// actual pose).
+#[derive(Clone, Debug)]
+pub struct SimRobot {
+    state: Rc<RefCell<State>>,
+}
+
+fn normal(sigma: f64) -> Normal<f64> {
+    Normal::new(0.0, sigma).expect("sigma validated finite and non-negative")
+}
+
+impl SimRobot {
+    /// A robot at `start` (commanded), with the error of the target there.
+    pub fn new(config: SimRobotConfig, start: Pose) -> Result<Self, RobotError> {
+        config.validate()?;
+        let rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let robot = Self {
+            state: Rc::new(RefCell::new(State {
+                config,
+                rng,
+                commanded: start,
+                actual: start,
+                moves: 0,
+            })),
+        };
+        {
+            let mut s = robot.state.borrow_mut();
+            let e = target_error(&mut s, &start);
+            s.actual = start * e.transform();
+        }
+        Ok(robot)
+    }
+
+    /// The true pose `T_B_D` of the drill TCP (simulation only: a real controller cannot know it).
+    pub fn actual_pose(&self) -> Pose {
+        self.state.borrow().actual
+    }
+
+    /// Number of moves executed.
+    pub fn moves(&self) -> usize {
+        self.state.borrow().moves
+    }
+
+    /// Changes the factor applied to small moves (fault injection: 0 = stuck robot).
+    pub fn set_motion_scale(&self, scale: f64) {
+        self.state.borrow_mut().config.motion_scale = scale;
+    }
+}
+
+fn target_error(s: &mut State, pose: &Pose) -> PoseError {
+    let p = pose.translation.vector;
+    let near = s
+        .config
+        .targets
+        .iter()
+        .map(|t| (t, (Vector3::from(t.centre) - p).norm()))
+        .filter(|(_, d)| *d <= s.config.target_radius_mm)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(t, _)| t.error);
+    if let Some(e) = near {
+        return e;
+    }
+    let nd = normal(s.config.delta_sigma_mm);
+    let ne = normal(s.config.eps_sigma_rad);
+    let rng = &mut s.rng;
+    PoseError {
+        delta: [nd.sample(rng), nd.sample(rng), nd.sample(rng)],
+        eps: [ne.sample(rng), ne.sample(rng), ne.sample(rng)],
+    }
+}
+
+impl Robot for SimRobot {
+    fn pose(&self) -> Result<Pose, RobotError> {
+        Ok(self.state.borrow().commanded)
+    }
+
+    fn move_to(&mut self, target: &Pose) -> Result<(), RobotError> {
+        let mut s = self.state.borrow_mut();
+        let t = target.translation.vector;
+        let q = target.rotation.coords;
+        if !(t.iter().all(|x| x.is_finite()) && q.iter().all(|x| x.is_finite())) {
+            return Err(RobotError::InvalidMotion(format!(
+                "target pose is not finite: {target}"
+            )));
+        }
+        let rel = s.commanded.inverse() * target;
+        let dist = rel.translation.vector.norm();
+        if dist > s.config.max_move_mm {
+            return Err(RobotError::TooFar {
+                requested_mm: dist,
+                limit_mm: s.config.max_move_mm,
+            });
+        }
+        let rep = normal(s.config.repeatability_mm);
+        let new_actual = if dist <= s.config.target_radius_mm {
+            let scale = s.config.motion_scale;
+            let sm = normal(s.config.small_move_fraction * dist);
+            let rng = &mut s.rng;
+            let err = Vector3::new(
+                sm.sample(rng) + rep.sample(rng),
+                sm.sample(rng) + rep.sample(rng),
+                sm.sample(rng) + rep.sample(rng),
+            );
+            let scaled = Pose::from_parts(
+                Translation3::from(rel.translation.vector * scale + err),
+                UnitQuaternion::identity().slerp(&rel.rotation, scale),
+            );
+            s.actual * scaled
+        } else {
+            let e = target_error(&mut s, target);
+            let rng = &mut s.rng;
+            let noise = Translation3::new(rep.sample(rng), rep.sample(rng), rep.sample(rng));
+            target * e.transform() * noise
+        };
+        s.commanded = *target;
+        s.actual = new_actual;
+        s.moves += 1;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quiet() -> SimRobotConfig {
+        SimRobotConfig {
+            repeatability_mm: 0.0,
+            small_move_fraction: 0.0,
+            ..SimRobotConfig::default()
+        }
+    }
+
+    #[test]
+    fn small_moves_keep_the_target_error_and_large_moves_draw_a_new_one() {
+        let mut r = SimRobot::new(quiet(), Pose::identity()).unwrap();
+        let e0 = r.pose().unwrap().inverse() * r.actual_pose();
+        r.move_relative_tool(&Pose::translation(3.0, -2.0, 0.0))
+            .unwrap();
+        let e1 = r.pose().unwrap().inverse() * r.actual_pose();
+        // Same target error, seen through the small rotation of the tool frame: the change is
+        // at most |eps| * |move| (here ~1 mrad * 3.6 mm).
+        let eps = e0.rotation.angle();
+        let bound = 2.0 * eps * 13f64.sqrt() + 1e-12;
+        assert!((e0.translation.vector - e1.translation.vector).norm() <= bound);
+        r.move_to(&Pose::translation(500.0, 0.0, 0.0)).unwrap();
+        let e2 = r.pose().unwrap().inverse() * r.actual_pose();
+        assert!((e0.translation.vector - e2.translation.vector).norm() > 1e-3);
+    }
+
+    #[test]
+    fn same_seed_same_errors() {
+        let run = || {
+            let mut r = SimRobot::new(SimRobotConfig::default(), Pose::identity()).unwrap();
+            r.move_to(&Pose::translation(1000.0, 0.0, 0.0)).unwrap();
+            r.move_relative_tool(&Pose::translation(1.0, 1.0, 0.0))
+                .unwrap();
+            r.actual_pose()
+        };
+        assert_eq!(run(), run());
+    }
+
+    #[test]
+    fn refuses_non_finite_and_too_long_moves() {
+        let mut r = SimRobot::new(SimRobotConfig::default(), Pose::identity()).unwrap();
+        assert!(r.move_to(&Pose::translation(f64::NAN, 0.0, 0.0)).is_err());
+        assert!(matches!(
+            r.move_to(&Pose::translation(1e5, 0.0, 0.0)),
+            Err(RobotError::TooFar { .. })
+        ));
+        let bad = SimRobotConfig {
+            repeatability_mm: -1.0,
+            ..SimRobotConfig::default()
+        };
+        assert!(SimRobot::new(bad, Pose::identity()).is_err());
+    }
+}
