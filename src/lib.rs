@@ -25,9 +25,9 @@ pub mod atomic_file;
 pub mod calib;
 pub mod camera;
 pub mod image;
-pub mod uncertainty;
 pub mod measure;
 pub mod robot;
+pub mod uncertainty;
 pub mod units;
 
 /// The software version recorded in every output file (calibrations, records, reports).
