@@ -17,7 +17,8 @@
 //!   system's error model and budgets.
 //! - [`calib`]: the board calibration (Section 4);
 //! - [`robot`]: the `Robot` and light-source traits and the simulated robot;
-//! - [`measure`]: measurement, feature search, XML records and compensation (Section 2.2).
+//! - [`measure`]: measurement, feature search, XML records and compensation (Section 2.2);
+//! - [`sim`]: the image simulator with exact ground truth.
 
 #![deny(missing_docs)]
 
@@ -27,6 +28,7 @@ pub mod camera;
 pub mod image;
 pub mod measure;
 pub mod robot;
+pub mod sim;
 pub mod uncertainty;
 pub mod units;
 
