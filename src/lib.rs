@@ -18,15 +18,19 @@
 //! - [`calib`]: the board calibration (Section 4);
 //! - [`robot`]: the `Robot` and light-source traits and the simulated robot;
 //! - [`measure`]: measurement, feature search, XML records and compensation (Section 2.2);
-//! - [`sim`]: the image simulator with exact ground truth.
+//! - [`sim`]: the image simulator with exact ground truth;
+//! - [`pose`]: exact rigid poses, small pose errors and the paper's first-order matrices;
+//! - [`equations`]: the paper's equations (1)-(13), one module each.
 
 #![deny(missing_docs)]
 
 pub mod atomic_file;
 pub mod calib;
 pub mod camera;
+pub mod equations;
 pub mod image;
 pub mod measure;
+pub mod pose;
 pub mod robot;
 pub mod sim;
 pub mod uncertainty;
