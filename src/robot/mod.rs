@@ -5,9 +5,11 @@
 //! Poses are `nalgebra::Isometry3<f64>` in mm and rad, named `T_B_D` (the drill TCP D in the
 //! robot base frame B): the pose maps drill-TCP coordinates to base coordinates.
 
+pub mod cell;
 pub mod light;
 pub mod sim;
 
+pub use cell::TrueCamera;
 pub use light::{LightError, LightSource, SimLight};
 pub use sim::{PoseError, SimRobot, SimRobotConfig, TargetError};
 
