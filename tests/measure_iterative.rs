@@ -404,3 +404,48 @@ fn feature_search_finds_a_hole_outside_the_view_or_fails_cleanly() {
     );
     assert_eq!(robot.pose().unwrap(), start);
 }
+
+//= spec/measurement.md#frames
+//= type=test
+//# A deviation measured at the camera TCP MUST be transformed to the drill TCP through the
+//# hand-eye matrix T_D_T, and to the world frame through the robot pose T_B_D and T_W_B.
+#[test]
+fn non_iterative_world_position_is_the_true_hole_for_an_exact_robot() {
+    let c = cam();
+    let cal = calibration(&c);
+    let quiet = SimRobotConfig {
+        delta_sigma_mm: 0.0,
+        eps_sigma_rad: 0.0,
+        repeatability_mm: 0.0,
+        small_move_fraction: 0.0,
+        ..SimRobotConfig::default()
+    };
+    let (hole, t_w_b, start) = setup((2.0, -1.5));
+    // a rotated tool: the frames must still compose
+    let start = start * Pose::rotation(nalgebra::Vector3::new(0.0, 0.0, 0.7));
+    let robot = SimRobot::new(quiet, start).unwrap();
+    let r2 = robot.clone();
+    let hole_on_plane = {
+        // put the hole on the camera TCP plane (z of the drill TCP)
+        let p_d = (t_w_b * start).inverse() * hole;
+        t_w_b * start * Point3::new(p_d.x, p_d.y, 0.0)
+    };
+    let mut locate = |_: &GreyImage| {
+        Ok(Some(Located {
+            centre: c
+                .project_world(&t_w_b, &r2.actual_pose(), hole_on_plane)
+                .unwrap(),
+            rms_px: 0.0,
+        }))
+    };
+    let m = measure_once(
+        &mut BlankCamera(1296, 966),
+        &robot,
+        &cal,
+        &t_w_b,
+        &mut locate,
+    )
+    .unwrap();
+    let err = (Point3::from(m.hole_world) - hole_on_plane).norm();
+    assert!(err < 1e-9, "world error {err} mm");
+}

@@ -84,3 +84,167 @@ impl TrueCamera {
         self.project_drill(p_d)
     }
 }
+
+/// What the simulated camera looks at.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimScene {
+    /// The calibration board mounted on the spindle (fixed in the drill TCP frame, array centre
+    /// at `(0, -L)`, board plane = drill TCP XY plane): the robot pose does not matter.
+    Board(crate::calib::Board),
+    /// A workpiece: reference holes (centre in world mm, diameter mm) on a surface
+    /// perpendicular to the tool Z axis.
+    Workpiece(Vec<([f64; 3], f64)>),
+}
+
+/// Nominal exposure of the simulated camera, us (relative exposure 1 in the simulator).
+pub const SIM_NOMINAL_EXPOSURE_US: f64 = 2000.0;
+
+/// The simulated camera of the cell: renders, through [`crate::sim`], what the real camera
+/// sees for the robot's *actual* pose, the true camera and the true hand-eye. Exposure (relative
+/// to [`SIM_NOMINAL_EXPOSURE_US`]), gain (dB) and the light's intensity scale the image.
+#[derive(Clone, Debug)]
+pub struct SimCamera {
+    /// The true camera.
+    pub camera: TrueCamera,
+    /// What is in front of it.
+    pub scene: SimScene,
+    /// Imaging settings (blur, noise, texture, ...); width and height follow `camera`.
+    pub imaging: crate::sim::ImagingConfig,
+    /// `T_W_B`: the robot base in the world.
+    pub t_w_b: Pose,
+    robot: super::SimRobot,
+    light: super::SimLight,
+    exposure_us: f64,
+    gain_db: f64,
+    seed: u64,
+    frames: u64,
+}
+
+impl SimCamera {
+    /// A simulated camera on `robot`, lit by `light`, with noise seeded by `seed`.
+    pub fn new(
+        camera: TrueCamera,
+        scene: SimScene,
+        imaging: crate::sim::ImagingConfig,
+        t_w_b: Pose,
+        robot: super::SimRobot,
+        light: super::SimLight,
+        seed: u64,
+    ) -> Self {
+        Self {
+            camera,
+            scene,
+            imaging,
+            t_w_b,
+            robot,
+            light,
+            exposure_us: SIM_NOMINAL_EXPOSURE_US,
+            gain_db: 0.0,
+            seed,
+            frames: 0,
+        }
+    }
+
+    /// The true image ellipses of the scene's holes for the robot's actual pose (hole index
+    /// order), `None` for holes behind the camera.
+    pub fn truth(&self) -> Vec<Option<crate::sim::Ellipse>> {
+        use crate::units::{Pixels, Radians};
+        let cam = &self.camera;
+        let ellipse = |p_d: Point3<f64>, d: f64| -> Option<crate::sim::Ellipse> {
+            let c = cam.project_drill(p_d)?;
+            let m = cam.magnification_drill(p_d);
+            let (a, b) = (0.5 * d * m / cam.kx, 0.5 * d * m / cam.ky);
+            crate::sim::Ellipse::new(c, Pixels(a), Pixels(b), Radians(0.0)).ok()
+        };
+        match &self.scene {
+            SimScene::Board(board) => board
+                .holes
+                .iter()
+                .map(|q| {
+                    ellipse(
+                        Point3::new(q.x, q.y - board.mandril_offset.value(), 0.0),
+                        board.hole_diameter.value(),
+                    )
+                })
+                .collect(),
+            SimScene::Workpiece(holes) => {
+                let t_d_w = (self.t_w_b * self.robot.actual_pose()).inverse();
+                holes
+                    .iter()
+                    .map(|(p, d)| ellipse(t_d_w * Point3::from(*p), *d))
+                    .collect()
+            }
+        }
+    }
+}
+
+impl crate::camera::Camera for SimCamera {
+    fn grab(&mut self) -> Result<crate::camera::Frame, crate::camera::CameraError> {
+        use crate::camera::CameraError;
+        let (w, h) = (self.camera.width as f64, self.camera.height as f64);
+        // Only holes near the view are handed to the renderer.
+        let ellipses: Vec<crate::sim::Ellipse> = self
+            .truth()
+            .into_iter()
+            .flatten()
+            .filter(|e| {
+                let r = e.semi_major.value();
+                e.centre.u > -r && e.centre.u < w + r && e.centre.v > -r && e.centre.v < h + r
+            })
+            .collect();
+        let mut imaging = self.imaging;
+        imaging.width = self.camera.width;
+        imaging.height = self.camera.height;
+        imaging.exposure *= self.exposure_us / SIM_NOMINAL_EXPOSURE_US
+            * super::LightSource::intensity(&self.light).max(1e-3);
+        imaging.gain *= 10f64.powf(self.gain_db / 20.0);
+        let seed = self
+            .seed
+            .wrapping_add(self.frames.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let r = crate::sim::render_ellipses(
+            &ellipses,
+            &crate::sim::Disturbances::none(),
+            &imaging,
+            seed,
+        )
+        .map_err(|e| CameraError::Driver(format!("simulator: {e}")))?;
+        self.frames += 1;
+        Ok(crate::camera::Frame {
+            image: r.image,
+            frame_id: self.frames,
+            timestamp_ns: 0,
+        })
+    }
+
+    fn set_exposure_us(&mut self, exposure_us: f64) -> Result<f64, crate::camera::CameraError> {
+        if !(exposure_us.is_finite() && exposure_us > 0.0 && exposure_us <= 1e6) {
+            return Err(crate::camera::CameraError::InvalidParameter {
+                name: "exposure_us",
+                value: exposure_us,
+                reason: "must be in (0, 1e6] us".into(),
+            });
+        }
+        self.exposure_us = exposure_us;
+        Ok(exposure_us)
+    }
+
+    fn exposure_us(&self) -> Result<f64, crate::camera::CameraError> {
+        Ok(self.exposure_us)
+    }
+
+    fn set_gain_db(&mut self, gain_db: f64) -> Result<f64, crate::camera::CameraError> {
+        if !(gain_db.is_finite() && (0.0..=24.0).contains(&gain_db)) {
+            return Err(crate::camera::CameraError::InvalidParameter {
+                name: "gain_db",
+                value: gain_db,
+                reason: "must be in [0, 24] dB".into(),
+            });
+        }
+        self.gain_db = gain_db;
+        Ok(gain_db)
+    }
+
+    fn gain_db(&self) -> Result<f64, crate::camera::CameraError> {
+        Ok(self.gain_db)
+    }
+}

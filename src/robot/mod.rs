@@ -9,7 +9,7 @@ pub mod cell;
 pub mod light;
 pub mod sim;
 
-pub use cell::TrueCamera;
+pub use cell::{SimCamera, SimScene, TrueCamera};
 pub use light::{LightError, LightSource, SimLight};
 pub use sim::{PoseError, SimRobot, SimRobotConfig, TargetError};
 
