@@ -20,13 +20,15 @@
 //! - [`measure`]: measurement, feature search, XML records and compensation (Section 2.2);
 //! - [`sim`]: the image simulator with exact ground truth;
 //! - [`pose`]: exact rigid poses, small pose errors and the paper's first-order matrices;
-//! - [`equations`]: the paper's equations (1)-(13), one module each.
+//! - [`equations`]: the paper's equations (1)-(13), one module each;
+//! - [`detect`]: the reference-hole detector (saliency-snake, sub-pixel, baselines).
 
 #![deny(missing_docs)]
 
 pub mod atomic_file;
 pub mod calib;
 pub mod camera;
+pub mod detect;
 pub mod equations;
 pub mod image;
 pub mod measure;

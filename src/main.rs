@@ -16,15 +16,18 @@ struct Cli {
 
 /// The subcommands; each variant's arguments and behaviour live in `src/cli/<name>.rs`.
 #[derive(Subcommand, Debug)]
-enum Command {}
+enum Command {
+    /// Detect the reference hole in images (paper Section 3).
+    Detect(cli::detect::DetectArgs),
+}
 
 /// Runs one subcommand. Each arm delegates to its module's `run`.
 fn run(command: Command) -> Result<ExitCode, cli::CliError> {
-    match command {}
+    match command {
+        Command::Detect(args) => cli::detect::run(args),
+    }
 }
 
-// The empty `Command` enum makes `main` unreachable until the first subcommand lands.
-#[allow(unreachable_code, unused_variables)]
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli.command) {

@@ -1,5 +1,7 @@
 //! Subcommands of the `drillvision` program, one module each.
 
+pub mod detect;
+
 /// An error that ends a subcommand: the message goes to stderr, the code is the exit status.
 #[derive(Debug)]
 pub struct CliError {

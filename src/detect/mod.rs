@@ -1,0 +1,1134 @@
+//! The reference-hole detector (paper Section 3): the saliency-snake method, its sub-pixel
+//! refinement, and the paper's two baselines.
+//!
+//! Entry points:
+//! - [`detect`]: one hole in a whole image;
+//! - [`detect_in_region`]: one hole in a rectangular region of interest (results in
+//!   full-image pixels);
+//! - [`find_hole_regions`]: the candidate hole regions of an image (e.g. the nine holes of
+//!   the calibration board), to pass to [`detect_in_region`].
+//!
+//! One algorithm per module: [`saliency`] (frequency-tuned saliency, downsampling),
+//! [`threshold`] (fixed `T_s`, Otsu), [`contours`] (Suzuki-Abe), [`conic`] (direct
+//! least-squares ellipse fit), [`geometric`] (robust geometric fit), [`voting`] (six-point
+//! voting), [`snake`] (greedy snake), [`subpixel`] (edges along normals), [`hough`] (Xie-Ji).
+//! The pipelines that chain them live here. Specification: `spec/detect.md`.
+//!
+//! Coordinates: DESIGN.md (u right, v down, (0, 0) the centre of the top-left pixel). The
+//! reported centre is the centre of the *image ellipse*; no perspective correction is applied.
+
+// `!(x > 0.0)` is the NaN-safe form of the checks on fitted values: NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod conic;
+pub mod contours;
+pub mod ellipse;
+pub mod geometric;
+pub mod hough;
+pub mod saliency;
+pub mod snake;
+pub mod subpixel;
+pub mod threshold;
+pub mod voting;
+
+pub use conic::ConicError;
+pub use ellipse::Ellipse;
+
+use crate::image::GreyImage;
+use crate::units::{PixelPoint, Pixels, Radians};
+use saliency::ByteImage;
+use std::fmt;
+
+/// A detection method.
+#[derive(
+    Copy, Clone, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// The paper's saliency-snake method: saliency, threshold `T_s`, contours, six-point
+    /// voting, greedy snake, direct least-squares fit of the snake points.
+    SaliencySnake,
+    /// The saliency-snake method followed by sub-pixel edges along the ellipse normals and
+    /// a robust geometric fit (beyond the paper). The most accurate robust method, and the
+    /// default.
+    #[default]
+    SaliencySnakeSubpixel,
+    /// Baseline: Otsu threshold, contours, direct least-squares fit of the largest contour.
+    LeastSquares,
+    /// Baseline: Hough ellipse transform (Xie & Ji 2002) on the Otsu contours.
+    Hough,
+}
+
+impl Method {
+    /// Every method, in the order of the CLI help.
+    pub const ALL: [Method; 4] = [
+        Method::SaliencySnake,
+        Method::SaliencySnakeSubpixel,
+        Method::LeastSquares,
+        Method::Hough,
+    ];
+
+    /// The CLI / JSON name (`saliency-snake`, `saliency-snake-subpixel`, `least-squares`,
+    /// `hough`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::SaliencySnake => "saliency-snake",
+            Method::SaliencySnakeSubpixel => "saliency-snake-subpixel",
+            Method::LeastSquares => "least-squares",
+            Method::Hough => "hough",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown detection method {s:?}; use one of saliency-snake, \
+                     saliency-snake-subpixel, least-squares, hough"
+                )
+            })
+    }
+}
+
+/// Why a detection failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DetectError {
+    /// A configuration value is out of range.
+    #[error("invalid detector configuration: {field} = {value}: {reason}")]
+    InvalidConfig {
+        /// The field name.
+        field: &'static str,
+        /// Its value, formatted.
+        value: String,
+        /// What is required.
+        reason: &'static str,
+    },
+    /// The image (or region) has no contrast: all black, blank or constant.
+    #[error(
+        "image is empty: grey levels span only {min}..{max} (no contrast to detect a hole in)"
+    )]
+    EmptyImage {
+        /// Smallest grey level.
+        min: u16,
+        /// Largest grey level.
+        max: u16,
+    },
+    /// The image is saturated: (almost) every pixel at full scale.
+    #[error("image is saturated: {percent:.1} % of the pixels are at full scale {max}")]
+    Saturated {
+        /// Percentage of pixels at full scale.
+        percent: f64,
+        /// Full-scale value.
+        max: u16,
+    },
+    /// No region large and elliptic enough to be the hole.
+    #[error("no hole found: {reason}")]
+    NoHole {
+        /// What was missing.
+        reason: String,
+    },
+    /// The hole touches or crosses the border of the image or region.
+    #[error("the hole is cut by the image/region border (ellipse at u={u:.1}, v={v:.1} px reaches the edge)")]
+    CutByBorder {
+        /// Approximate centre column (px, full image).
+        u: f64,
+        /// Approximate centre row (px, full image).
+        v: f64,
+    },
+    /// More than one hole-like region: which one is meant is ambiguous.
+    #[error("{count} hole candidates found where one was expected (use find_hole_regions / detect_in_region)")]
+    SeveralCandidates {
+        /// Number of candidates.
+        count: usize,
+    },
+    /// The region of interest is empty or outside the image.
+    #[error("region {u0},{v0} {width}x{height} px is empty or outside the {image_width}x{image_height} image")]
+    BadRegion {
+        /// Left column.
+        u0: usize,
+        /// Top row.
+        v0: usize,
+        /// Width.
+        width: usize,
+        /// Height.
+        height: usize,
+        /// Image width.
+        image_width: usize,
+        /// Image height.
+        image_height: usize,
+    },
+    /// An ellipse fit failed.
+    #[error("ellipse fit failed in the {stage} stage: {source}")]
+    Fit {
+        /// The pipeline stage.
+        stage: &'static str,
+        /// The fit's error.
+        source: ConicError,
+    },
+}
+
+/// Tunable parameters of the detector, with the defaults of [`Default`]. Build a validated
+/// [`DetectorConfig`] from them with [`DetectorConfig::new`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DetectorParams {
+    /// Integer downsampling factor for the saliency map, thresholds, contours, voting and
+    /// Hough (default 4: a 1296x966 frame becomes 324x241). 1..=16.
+    pub downsample: usize,
+    /// `T_s`: fixed threshold of the 0..255 saliency map (default 96: the hole interior maps
+    /// near 255, the surface near 0; 96 leaves room for light falloff). 1..=254.
+    pub t_s: u8,
+    /// Smallest hole radius accepted (full-resolution px, default 8).
+    pub min_radius_px: f64,
+    /// `eps_d`: distance (full-resolution px) within which a contour point votes for a
+    /// candidate ellipse (default 2 px = half a downsampled pixel at factor 4). > 0.
+    pub eps_d_px: f64,
+    /// `M`: number of six-point candidate ellipses (default 200: with 80 % of the contour on
+    /// the hole, P(no all-inlier draw) = (1 - 0.8^6)^200 < 1e-20). >= 1.
+    pub m_candidates: usize,
+    /// Seed of the voting's random draws (default 0x5EED).
+    pub seed: u64,
+    /// Spacing of the snake points along the contour (px, default 3). >= 1.
+    pub snake_spacing_px: f64,
+    /// Snake continuity weight alpha (default 1, Williams & Shah).
+    pub snake_alpha: f64,
+    /// Snake curvature weight beta (default 1, Williams & Shah).
+    pub snake_beta: f64,
+    /// Snake image weight gamma (default 1.2, Williams & Shah).
+    pub snake_gamma: f64,
+    /// Snake neighbourhood radius (px, default 1: 3x3 as Williams & Shah). 1..=5.
+    pub snake_radius: usize,
+    /// `eps_n`: the snake stops when fewer than this many points moved (default 3). >= 1.
+    pub eps_n: usize,
+    /// Snake iteration cap (default 100). >= 1.
+    pub snake_max_iterations: usize,
+    /// Spacing of the sub-pixel normals along the ellipse (px, default 1). > 0.
+    pub subpixel_spacing_px: f64,
+    /// Half-length of each normal profile (px, default 5). > window.
+    pub subpixel_search_px: f64,
+    /// Half-width of the edge centroid window on a profile (px, default 2.5). > 0.
+    pub subpixel_window_px: f64,
+    /// Tukey constant of the robust fit in robust standard deviations (default 4.685).
+    pub tukey_c: f64,
+    /// Smallest grey-level range, as a fraction of full scale, for an image to be worth
+    /// searching (default 0.04).
+    pub min_contrast: f64,
+    /// A second hole-like region at least this fraction of the largest one's area makes
+    /// [`detect`] fail with [`DetectError::SeveralCandidates`] (default 0.25). 0..=1.
+    pub several_ratio: f64,
+    /// At most this many edge points enter the Hough transform (default 240).
+    pub hough_max_points: usize,
+}
+
+impl Default for DetectorParams {
+    fn default() -> Self {
+        Self {
+            downsample: 4,
+            t_s: 96,
+            min_radius_px: 8.0,
+            eps_d_px: 2.0,
+            m_candidates: 200,
+            seed: 0x5EED,
+            snake_spacing_px: 3.0,
+            snake_alpha: 1.0,
+            snake_beta: 1.0,
+            snake_gamma: 1.2,
+            snake_radius: 1,
+            eps_n: 3,
+            snake_max_iterations: 100,
+            subpixel_spacing_px: 1.0,
+            subpixel_search_px: 5.0,
+            subpixel_window_px: 2.5,
+            tukey_c: geometric::TUKEY_C,
+            min_contrast: 0.04,
+            several_ratio: 0.25,
+            hough_max_points: 240,
+        }
+    }
+}
+
+/// A validated detector configuration (`Default` holds the defaults of [`DetectorParams`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DetectorConfig {
+    p: DetectorParams,
+}
+
+fn bad(field: &'static str, value: impl fmt::Display, reason: &'static str) -> DetectError {
+    DetectError::InvalidConfig {
+        field,
+        value: value.to_string(),
+        reason,
+    }
+}
+
+impl DetectorConfig {
+    /// Validates the parameters.
+    //= spec/detect.md#configuration
+    //# Every parameter MUST be validated when the configuration is built, and a value out
+    //# of range MUST be an error that names the field.
+    pub fn new(p: DetectorParams) -> Result<Self, DetectError> {
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        if !(1..=16).contains(&p.downsample) {
+            return Err(bad("downsample", p.downsample, "must be 1..=16"));
+        }
+        if !(1..=254).contains(&p.t_s) {
+            return Err(bad("t_s", p.t_s, "must be 1..=254"));
+        }
+        if !(pos(p.min_radius_px) && p.min_radius_px >= 2.0) {
+            return Err(bad(
+                "min_radius_px",
+                p.min_radius_px,
+                "must be finite and >= 2",
+            ));
+        }
+        if !pos(p.eps_d_px) {
+            return Err(bad("eps_d_px", p.eps_d_px, "must be finite and > 0"));
+        }
+        if p.m_candidates == 0 || p.m_candidates > 100_000 {
+            return Err(bad("m_candidates", p.m_candidates, "must be 1..=100000"));
+        }
+        if !(pos(p.snake_spacing_px) && p.snake_spacing_px >= 1.0) {
+            return Err(bad(
+                "snake_spacing_px",
+                p.snake_spacing_px,
+                "must be finite and >= 1",
+            ));
+        }
+        for (f, v) in [
+            ("snake_alpha", p.snake_alpha),
+            ("snake_beta", p.snake_beta),
+            ("snake_gamma", p.snake_gamma),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(f, v, "must be finite and >= 0"));
+            }
+        }
+        if !(p.snake_gamma > 0.0) {
+            return Err(bad(
+                "snake_gamma",
+                p.snake_gamma,
+                "must be > 0 (the image must pull the snake)",
+            ));
+        }
+        if !(1..=5).contains(&p.snake_radius) {
+            return Err(bad("snake_radius", p.snake_radius, "must be 1..=5"));
+        }
+        if p.eps_n == 0 {
+            return Err(bad("eps_n", p.eps_n, "must be >= 1"));
+        }
+        if p.snake_max_iterations == 0 || p.snake_max_iterations > 10_000 {
+            return Err(bad(
+                "snake_max_iterations",
+                p.snake_max_iterations,
+                "must be 1..=10000",
+            ));
+        }
+        if !(pos(p.subpixel_spacing_px) && p.subpixel_spacing_px >= 0.25) {
+            return Err(bad(
+                "subpixel_spacing_px",
+                p.subpixel_spacing_px,
+                "must be finite and >= 0.25",
+            ));
+        }
+        if !(pos(p.subpixel_window_px) && p.subpixel_window_px >= 0.5) {
+            return Err(bad(
+                "subpixel_window_px",
+                p.subpixel_window_px,
+                "must be finite and >= 0.5",
+            ));
+        }
+        if !(pos(p.subpixel_search_px)
+            && p.subpixel_search_px > p.subpixel_window_px
+            && p.subpixel_search_px <= 50.0)
+        {
+            return Err(bad(
+                "subpixel_search_px",
+                p.subpixel_search_px,
+                "must be finite, larger than subpixel_window_px and <= 50",
+            ));
+        }
+        if !(pos(p.tukey_c) && p.tukey_c >= 1.0) {
+            return Err(bad("tukey_c", p.tukey_c, "must be finite and >= 1"));
+        }
+        if !(p.min_contrast.is_finite() && (0.0..1.0).contains(&p.min_contrast)) {
+            return Err(bad("min_contrast", p.min_contrast, "must be in [0, 1)"));
+        }
+        if !(p.several_ratio.is_finite() && (0.0..=1.0).contains(&p.several_ratio)) {
+            return Err(bad("several_ratio", p.several_ratio, "must be in [0, 1]"));
+        }
+        if !(12..=2000).contains(&p.hough_max_points) {
+            return Err(bad(
+                "hough_max_points",
+                p.hough_max_points,
+                "must be 12..=2000",
+            ));
+        }
+        Ok(Self { p })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &DetectorParams {
+        &self.p
+    }
+
+    fn snake_params(&self) -> snake::SnakeParams {
+        snake::SnakeParams {
+            spacing_px: self.p.snake_spacing_px,
+            alpha: self.p.snake_alpha,
+            beta: self.p.snake_beta,
+            gamma: self.p.snake_gamma,
+            radius: self.p.snake_radius,
+            eps_n: self.p.eps_n,
+            max_iterations: self.p.snake_max_iterations,
+        }
+    }
+}
+
+/// A rectangular region of interest in full-image pixels: columns `u0 .. u0 + width`, rows
+/// `v0 .. v0 + height`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub struct Region {
+    /// Left column.
+    pub u0: usize,
+    /// Top row.
+    pub v0: usize,
+    /// Width in px.
+    pub width: usize,
+    /// Height in px.
+    pub height: usize,
+}
+
+/// A detected hole: the fitted image ellipse and quality measures.
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HoleDetection {
+    /// Centre of the image ellipse in full-image pixels (no perspective correction).
+    pub center: PixelPoint,
+    /// Semi-major axis.
+    pub semi_major: Pixels,
+    /// Semi-minor axis.
+    pub semi_minor: Pixels,
+    /// Angle of the major axis from +u towards +v, in (-pi/2, pi/2].
+    pub angle: Radians,
+    /// RMS distance of the fitted points (inliers) from the ellipse.
+    pub rms_px: Pixels,
+    /// Fraction of the fitted points that are inliers (within `eps_d` for the direct fits,
+    /// non-zero Tukey weight for the robust fit, voters for Hough).
+    pub inlier_fraction: f64,
+    /// The method that produced it.
+    pub method: Method,
+}
+
+impl HoleDetection {
+    /// The fitted ellipse in full-image pixels.
+    pub fn ellipse(&self) -> Ellipse {
+        Ellipse {
+            cu: self.center.u,
+            cv: self.center.v,
+            a: self.semi_major.0,
+            b: self.semi_minor.0,
+            angle: self.angle.0,
+        }
+    }
+
+    //= spec/detect.md#coordinates
+    //# The detector MUST report the centre of the fitted image ellipse in full-image pixels, without
+    //# any perspective correction.
+    fn from_ellipse(e: Ellipse, rms: f64, inlier_fraction: f64, method: Method) -> Self {
+        Self {
+            center: PixelPoint::new(e.cu, e.cv),
+            semi_major: Pixels(e.a),
+            semi_minor: Pixels(e.b),
+            angle: Radians(e.angle),
+            rms_px: Pixels(rms),
+            inlier_fraction,
+            method,
+        }
+    }
+
+    fn translated(mut self, du: f64, dv: f64) -> Self {
+        self.center.u += du;
+        self.center.v += dv;
+        self
+    }
+}
+
+/// A candidate hole region found by [`find_hole_regions`].
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HoleCandidate {
+    /// The region to pass to [`detect_in_region`] (the blob's box with a margin, clipped).
+    pub region: Region,
+    /// Approximate centre (full-image px, accurate to a few px).
+    pub approx_center: PixelPoint,
+    /// Approximate radius (px): sqrt(area / pi) of the blob.
+    pub approx_radius: Pixels,
+}
+
+/// Checks that the image has contrast and is not saturated.
+//= spec/detect.md#failures
+//# An image whose grey levels span less than `min_contrast` of full scale MUST be
+//# rejected as empty, and one whose pixels are all at full scale as saturated.
+fn check_image(img: &GreyImage, cfg: &DetectorConfig) -> Result<(), DetectError> {
+    let (mut lo, mut hi, mut sat) = (u16::MAX, 0u16, 0usize);
+    let max = img.max_value();
+    for &x in img.pixels() {
+        lo = lo.min(x);
+        hi = hi.max(x);
+        sat += usize::from(x == max);
+    }
+    let n = img.pixels().len();
+    let percent = 100.0 * sat as f64 / n as f64;
+    if percent >= 99.9 {
+        return Err(DetectError::Saturated { percent, max });
+    }
+    if f64::from(hi - lo) < cfg.p.min_contrast * f64::from(max) {
+        return Err(DetectError::EmptyImage { min: lo, max: hi });
+    }
+    Ok(())
+}
+
+/// A salient blob of the downsampled binary image.
+struct Blob {
+    contour: contours::Contour,
+    area: f64,
+    touches_border: bool,
+    /// Direct fit of the contour (downsampled px), when it is an ellipse.
+    fit: Option<Ellipse>,
+    /// The blob is a plausible hole (see [`is_hole_like`]).
+    hole_like: bool,
+    /// The blob touches the border and its inner contour is an elliptic arc: a hole cut by
+    /// the border.
+    cut_hole: bool,
+}
+
+/// The downsampled image, saliency binary and its blobs.
+struct Stage1 {
+    blobs: Vec<Blob>,
+}
+
+//= spec/detect.md#coordinates
+//# A stage that works on the image downsampled by the factor `f` MUST map downsampled pixel `i`
+//# to the full-resolution coordinate `f i + (f - 1) / 2`, the centre of the block it averages.
+/// Maps a downsampled coordinate to full resolution: pixel i covers f i .. f i + f - 1.
+fn ds_to_full(x: f64, f: usize) -> f64 {
+    x * f as f64 + (f as f64 - 1.0) / 2.0
+}
+
+/// Vote tolerance in downsampled pixels for blob classification.
+fn blob_eps(cfg: &DetectorConfig) -> f64 {
+    (cfg.p.eps_d_px / cfg.p.downsample as f64).max(1.0)
+}
+
+/// True when an ellipse fit of a blob's contour is a plausible hole: its area is close to
+/// the blob's, it is not too elongated, and most of the contour votes for it.
+fn is_hole_like(fit: &Ellipse, pts: &[[f64; 2]], area: f64, cfg: &DetectorConfig) -> bool {
+    let ratio = fit.area() / area;
+    let frac = voting::count_votes(fit, pts, blob_eps(cfg)) as f64 / pts.len() as f64;
+    (0.6..=1.6).contains(&ratio) && fit.b / fit.a >= 0.3 && frac >= 0.5
+}
+
+/// Outer contours of a binary image that are large enough, largest first, classified.
+fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
+    let f = cfg.p.downsample as f64;
+    let r_min = cfg.p.min_radius_px / f;
+    let min_area = std::f64::consts::PI * r_min * r_min;
+    let (w, h) = (binary.width as i32, binary.height as i32);
+    let mut blobs: Vec<Blob> = contours::find_contours(binary)
+        .into_iter()
+        .filter(|c| c.outer && c.points.len() >= 6)
+        .filter_map(|c| {
+            // The border pixels are inside the region: add half a pixel of perimeter.
+            let area = c.area() + 0.5 * c.points.len() as f64;
+            if area < min_area {
+                return None;
+            }
+            let touches_border = c.touches_border(binary.width, binary.height);
+            let pts = c.points_f64();
+            let fit = conic::fit_ellipse_direct(&pts).ok();
+            let hole_like = !touches_border
+                && fit
+                    .as_ref()
+                    .is_some_and(|e| is_hole_like(e, &pts, area, cfg));
+            let cut_hole = touches_border && {
+                let inner: Vec<[f64; 2]> = c
+                    .points
+                    .iter()
+                    .filter(|p| p[0] > 0 && p[1] > 0 && p[0] < w - 1 && p[1] < h - 1)
+                    .map(|p| [f64::from(p[0]), f64::from(p[1])])
+                    .collect();
+                inner.len() >= 12
+                    && conic::fit_ellipse_direct(&inner).is_ok_and(|e| {
+                        e.b >= r_min
+                            && e.b / e.a >= 0.3
+                            && voting::count_votes(&e, &inner, blob_eps(cfg)) as f64
+                                >= 0.6 * inner.len() as f64
+                    })
+            };
+            Some(Blob {
+                contour: c,
+                area,
+                touches_border,
+                fit,
+                hole_like,
+                cut_hole,
+            })
+        })
+        .collect();
+    blobs.sort_by(|a, b| b.area.total_cmp(&a.area));
+    blobs
+}
+
+fn stage1(img: &GreyImage, cfg: &DetectorConfig) -> Stage1 {
+    let ds = saliency::downsample(img, cfg.p.downsample);
+    //= spec/detect.md#saliency
+    //# The saliency map MUST be normalised to integers 0..=255 and thresholded with the
+    //# fixed threshold `T_s`.
+    let map = saliency::frequency_tuned(&ds);
+    let binary = threshold::fixed(&map, cfg.p.t_s);
+    Stage1 {
+        blobs: find_blobs(&binary, cfg),
+    }
+}
+
+/// The approximate centre (full-resolution px) of a blob: its ellipse fit's centre, or the
+/// mean of its contour points.
+fn blob_centre(b: &Blob, f: usize) -> [f64; 2] {
+    let [u, v] = match &b.fit {
+        Some(e) if !b.touches_border => [e.cu, e.cv],
+        _ => {
+            let n = b.contour.points.len() as f64;
+            let (su, sv) = b.contour.points.iter().fold((0.0, 0.0), |(a, c), p| {
+                (a + f64::from(p[0]), c + f64::from(p[1]))
+            });
+            [su / n, sv / n]
+        }
+    };
+    [ds_to_full(u, f), ds_to_full(v, f)]
+}
+
+/// Picks the single hole blob of a stage-1 result, or the error that says why not.
+///
+/// The hole is the largest hole-like blob; when there is none, the largest blob that does
+/// not touch the border (its contour may be disturbed by dust or burrs: the voting decides).
+fn single_blob<'a>(
+    s1: &'a Stage1,
+    cfg: &DetectorConfig,
+    origin: [f64; 2],
+) -> Result<&'a Blob, DetectError> {
+    let f = cfg.p.downsample;
+    let chosen = s1.blobs.iter().find(|b| b.hole_like).or_else(|| {
+        s1.blobs
+            .iter()
+            .find(|b| !b.touches_border && b.fit.is_some())
+    });
+    //= spec/detect.md#failures
+    //# A hole whose fitted ellipse reaches the border of the image or region MUST be
+    //# reported as cut by the border, not fitted.
+    let cut = s1
+        .blobs
+        .iter()
+        .find(|b| b.cut_hole && chosen.is_none_or(|c| b.area >= c.area));
+    if let Some(b) = cut {
+        let [u, v] = blob_centre(b, f);
+        return Err(DetectError::CutByBorder {
+            u: u + origin[0],
+            v: v + origin[1],
+        });
+    }
+    //= spec/detect.md#failures
+    //# An image with no salient region of at least `min_radius_px` MUST be reported as having no
+    //# hole.
+    let Some(first) = chosen else {
+        return Err(DetectError::NoHole {
+            reason: format!(
+                "no elliptic salient region of radius >= {} px above T_s = {}",
+                cfg.p.min_radius_px, cfg.p.t_s
+            ),
+        });
+    };
+    //= spec/detect.md#failures
+    //# When a second hole-like region of at least `several_ratio` of the largest one's area
+    //# is present, `detect` MUST fail with "several candidates".
+    let count = s1
+        .blobs
+        .iter()
+        .filter(|b| b.hole_like && b.area >= cfg.p.several_ratio * first.area)
+        .count();
+    if count > 1 {
+        return Err(DetectError::SeveralCandidates { count });
+    }
+    Ok(first)
+}
+
+/// Fails when the ellipse reaches within one pixel of the image edge.
+//= spec/detect.md#failures
+//# A hole whose fitted ellipse reaches the border of the image or region MUST be
+//# reported as cut by the border, not fitted.
+fn check_border(e: &Ellipse, w: usize, h: usize, origin: [f64; 2]) -> Result<(), DetectError> {
+    let [hu, hv] = e.half_extent();
+    if e.cu - hu < 1.0
+        || e.cv - hv < 1.0
+        || e.cu + hu > w as f64 - 2.0
+        || e.cv + hv > h as f64 - 2.0
+    {
+        return Err(DetectError::CutByBorder {
+            u: e.cu + origin[0],
+            v: e.cv + origin[1],
+        });
+    }
+    Ok(())
+}
+
+fn rms_and_inliers(e: &Ellipse, pts: &[[f64; 2]], eps: f64) -> (f64, f64) {
+    let mut k = 0usize;
+    let mut ss = 0.0;
+    for p in pts {
+        let d = e.sampson_distance(*p);
+        if d.abs() <= eps {
+            k += 1;
+            ss += d * d;
+        }
+    }
+    let rms = if k > 0 {
+        (ss / k as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    (rms, k as f64 / pts.len().max(1) as f64)
+}
+
+/// The saliency-snake pipeline up to and including the snake fit; returns the ellipse
+/// (full-resolution px) and its quality.
+fn saliency_snake(
+    img: &GreyImage,
+    cfg: &DetectorConfig,
+    origin: [f64; 2],
+) -> Result<(Ellipse, f64, f64), DetectError> {
+    let s1 = stage1(img, cfg);
+    let blob = single_blob(&s1, cfg, origin)?;
+    let f = cfg.p.downsample;
+    let pts = blob.contour.points_f64();
+    //= spec/detect.md#voting
+    //# The voting MUST draw six contour points at random from a generator seeded by the
+    //# configuration's `seed`, fit an ellipse to them, count the contour points within
+    //# `eps_d` of it, and keep the most-voted of `M` candidates.
+    //= spec/detect.md#voting
+    //# The same image, configuration and seed MUST give the same detection bit for bit.
+    let v = voting::vote(
+        &pts,
+        cfg.p.eps_d_px / f as f64,
+        cfg.p.m_candidates,
+        cfg.p.seed,
+    )
+    .ok_or_else(|| DetectError::NoHole {
+        reason: "no six contour points of the salient region determine an ellipse".into(),
+    })?;
+    let init = v
+        .ellipse
+        .scaled(f as f64, [(f as f64 - 1.0) / 2.0, (f as f64 - 1.0) / 2.0]);
+    check_border(&init, img.width(), img.height(), origin)?;
+    //= spec/detect.md#snake
+    //# The snake MUST start from the voted ellipse discretised on the full-resolution
+    //# image and stop when fewer than `eps_n` points moved in an iteration.
+    let s = snake::evolve(img, &init, &cfg.snake_params());
+    let e = conic::fit_ellipse_direct(&s.points).map_err(|source| DetectError::Fit {
+        stage: "snake",
+        source,
+    })?;
+    check_border(&e, img.width(), img.height(), origin)?;
+    let (rms, frac) = rms_and_inliers(&e, &s.points, cfg.p.eps_d_px);
+    Ok((e, rms, frac))
+}
+
+/// Sub-pixel refinement from an ellipse near the edge.
+//= spec/detect.md#sub-pixel-refinement
+//# Edge points MUST be located along the ellipse normals from the grey-level profile, and the
+//# final ellipse MUST be a robust geometric fit that gives zero weight to points farther than
+//# `tukey_c` robust standard deviations from it.
+fn refine_subpixel(
+    img: &GreyImage,
+    start: Ellipse,
+    cfg: &DetectorConfig,
+) -> Result<(Ellipse, f64, f64), DetectError> {
+    let opts = geometric::RobustOptions {
+        tukey_c: cfg.p.tukey_c,
+        ..Default::default()
+    };
+    let mut e = start;
+    let mut out = (start, f64::NAN, 0.0);
+    for pass in 0..2 {
+        let search = if pass == 0 {
+            cfg.p.subpixel_search_px
+        } else {
+            cfg.p.subpixel_search_px.min(cfg.p.subpixel_window_px + 1.5)
+        };
+        let params = subpixel::SubpixelParams {
+            spacing_px: cfg.p.subpixel_spacing_px,
+            search_px: search,
+            window_px: cfg.p.subpixel_window_px,
+        };
+        let pts = subpixel::edge_points(img, &e, &params);
+        let fit = geometric::fit_ellipse_robust(&pts, Some(e), &opts).map_err(|source| {
+            DetectError::Fit {
+                stage: "sub-pixel",
+                source,
+            }
+        })?;
+        e = fit.ellipse;
+        out = (e, fit.rms_px, fit.inlier_fraction);
+    }
+    Ok(out)
+}
+
+/// Otsu binary of an 8-bit view of `values` (the minority class is the foreground).
+fn otsu_binary(values: &[u8], width: usize, height: usize) -> Option<ByteImage> {
+    let hist = threshold::histogram(values);
+    let t = threshold::otsu(&hist)?;
+    let below: u64 = hist[..=t as usize].iter().sum();
+    let dark_is_fg = below * 2 <= values.len() as u64;
+    let data = values
+        .iter()
+        .map(|&x| if (x <= t) == dark_is_fg { 255 } else { 0 })
+        .collect();
+    Some(ByteImage {
+        width,
+        height,
+        data,
+    })
+}
+
+//= spec/detect.md#baselines
+//# The least-squares baseline MUST threshold the full-resolution image with Otsu's method and
+//# fit the contour of the largest region by the direct fit.
+fn least_squares(
+    img: &GreyImage,
+    cfg: &DetectorConfig,
+    origin: [f64; 2],
+) -> Result<HoleDetection, DetectError> {
+    let bytes = img.to_u8();
+    let binary =
+        otsu_binary(&bytes, img.width(), img.height()).ok_or_else(|| DetectError::NoHole {
+            reason: "Otsu threshold found a single grey level".into(),
+        })?;
+    let cs = contours::find_contours(&binary);
+    let best = cs
+        .iter()
+        .filter(|c| c.outer && c.points.len() >= 6)
+        .max_by(|a, b| a.area().total_cmp(&b.area()))
+        .ok_or_else(|| DetectError::NoHole {
+            reason: "Otsu segmentation has no region".into(),
+        })?;
+    let r = (best.area() / std::f64::consts::PI).sqrt();
+    if r < cfg.p.min_radius_px {
+        return Err(DetectError::NoHole {
+            reason: format!(
+                "largest Otsu region has radius {r:.1} px < {} px",
+                cfg.p.min_radius_px
+            ),
+        });
+    }
+    let pts = best.points_f64();
+    let e = conic::fit_ellipse_direct(&pts).map_err(|source| DetectError::Fit {
+        stage: "least-squares",
+        source,
+    })?;
+    if best.touches_border(img.width(), img.height()) {
+        return Err(DetectError::CutByBorder {
+            u: e.cu + origin[0],
+            v: e.cv + origin[1],
+        });
+    }
+    check_border(&e, img.width(), img.height(), origin)?;
+    let (rms, frac) = rms_and_inliers(&e, &pts, cfg.p.eps_d_px);
+    Ok(HoleDetection::from_ellipse(
+        e,
+        rms,
+        frac,
+        Method::LeastSquares,
+    ))
+}
+
+fn hough(
+    img: &GreyImage,
+    cfg: &DetectorConfig,
+    origin: [f64; 2],
+) -> Result<HoleDetection, DetectError> {
+    let f = cfg.p.downsample;
+    let ds = saliency::downsample(img, f);
+    let scale = 255.0 / f32::from(img.max_value());
+    let bytes: Vec<u8> = ds
+        .data
+        .iter()
+        .map(|&x| (x * scale).round().clamp(0.0, 255.0) as u8)
+        .collect();
+    let binary = otsu_binary(&bytes, ds.width, ds.height).ok_or_else(|| DetectError::NoHole {
+        reason: "Otsu threshold found a single grey level".into(),
+    })?;
+    let mut pts: Vec<[f64; 2]> = Vec::new();
+    let mut on_border: Vec<bool> = Vec::new();
+    for c in contours::find_contours(&binary)
+        .iter()
+        .filter(|c| c.points.len() >= 12)
+    {
+        let touches = c.touches_border(ds.width, ds.height);
+        pts.extend(c.points_f64());
+        on_border.extend(std::iter::repeat_n(touches, c.points.len()));
+    }
+    let a_min = cfg.p.min_radius_px / f as f64;
+    let a_max = 0.5 * ds.width.min(ds.height) as f64;
+    let r = hough::detect(&pts, a_min, a_max, cfg.p.hough_max_points, 8).ok_or_else(|| {
+        DetectError::NoHole {
+            reason: "no ellipse in the Hough accumulator".into(),
+        }
+    })?;
+    // Voters from contours that touch the border: the arc of a hole cut by the border.
+    let (mut voters, mut border_voters) = (0usize, 0usize);
+    for (p, &b) in pts.iter().zip(&on_border) {
+        if r.ellipse.sampson_distance(*p).abs() <= 1.0 {
+            voters += 1;
+            border_voters += usize::from(b);
+        }
+    }
+    let e = r
+        .ellipse
+        .scaled(f as f64, [(f as f64 - 1.0) / 2.0, (f as f64 - 1.0) / 2.0]);
+    if 2 * border_voters > voters {
+        return Err(DetectError::CutByBorder {
+            u: e.cu + origin[0],
+            v: e.cv + origin[1],
+        });
+    }
+    check_border(&e, img.width(), img.height(), origin)?;
+    let full: Vec<[f64; 2]> = pts
+        .iter()
+        .map(|p| [ds_to_full(p[0], f), ds_to_full(p[1], f)])
+        .collect();
+    let (rms, _) = rms_and_inliers(&e, &full, cfg.p.eps_d_px.max(f as f64));
+    let frac = r.votes as f64 / pts.len().min(cfg.p.hough_max_points).max(1) as f64;
+    Ok(HoleDetection::from_ellipse(
+        e,
+        rms,
+        frac.min(1.0),
+        Method::Hough,
+    ))
+}
+
+fn detect_impl(
+    img: &GreyImage,
+    method: Method,
+    cfg: &DetectorConfig,
+    origin: [f64; 2],
+) -> Result<HoleDetection, DetectError> {
+    check_image(img, cfg)?;
+    match method {
+        Method::SaliencySnake => {
+            let (e, rms, frac) = saliency_snake(img, cfg, origin)?;
+            Ok(HoleDetection::from_ellipse(e, rms, frac, method))
+        }
+        Method::SaliencySnakeSubpixel => {
+            let (e0, _, _) = saliency_snake(img, cfg, origin)?;
+            let (e, rms, frac) = refine_subpixel(img, e0, cfg)?;
+            check_border(&e, img.width(), img.height(), origin)?;
+            Ok(HoleDetection::from_ellipse(e, rms, frac, method))
+        }
+        Method::LeastSquares => least_squares(img, cfg, origin),
+        Method::Hough => hough(img, cfg, origin),
+    }
+}
+
+/// Detects the one reference hole of an image with the given method.
+pub fn detect(
+    img: &GreyImage,
+    method: Method,
+    cfg: &DetectorConfig,
+) -> Result<HoleDetection, DetectError> {
+    detect_impl(img, method, cfg, [0.0, 0.0])
+}
+
+/// Crops a region (checked) out of an image.
+fn crop(img: &GreyImage, r: Region) -> Result<GreyImage, DetectError> {
+    let bad = DetectError::BadRegion {
+        u0: r.u0,
+        v0: r.v0,
+        width: r.width,
+        height: r.height,
+        image_width: img.width(),
+        image_height: img.height(),
+    };
+    let fits = r.width > 0
+        && r.height > 0
+        && r.u0.checked_add(r.width).is_some_and(|e| e <= img.width())
+        && r.v0
+            .checked_add(r.height)
+            .is_some_and(|e| e <= img.height());
+    if !fits {
+        return Err(bad);
+    }
+    let mut data = Vec::with_capacity(r.width * r.height);
+    for v in r.v0..r.v0 + r.height {
+        data.extend_from_slice(&img.row(v)[r.u0..r.u0 + r.width]);
+    }
+    GreyImage::new(r.width, r.height, img.bit_depth(), data).map_err(|_| bad)
+}
+
+/// Detects the one hole inside a rectangular region of interest; the result is in
+/// full-image pixels. A hole cut by the region's border is [`DetectError::CutByBorder`].
+//= spec/detect.md#api
+//# `detect_in_region` MUST report its result in full-image pixel coordinates.
+pub fn detect_in_region(
+    img: &GreyImage,
+    region: Region,
+    method: Method,
+    cfg: &DetectorConfig,
+) -> Result<HoleDetection, DetectError> {
+    let sub = crop(img, region)?;
+    let origin = [region.u0 as f64, region.v0 as f64];
+    detect_impl(&sub, method, cfg, origin).map(|d| d.translated(origin[0], origin[1]))
+}
+
+/// Finds the hole-like salient regions of an image (e.g. the nine holes of the calibration
+/// board), in raster order of their approximate centres (by row of `approx_center.v`
+/// rounded to the approximate radius, then by u). Regions touching the image border are
+/// left out. Each region is the blob's bounding box grown by half the blob's radius plus
+/// 8 px (clipped to the image), so that [`detect_in_region`] sees the whole edge.
+//= spec/detect.md#api
+//# `find_hole_regions` MUST return one region per hole-like salient blob that does not
+//# touch the image border.
+pub fn find_hole_regions(
+    img: &GreyImage,
+    cfg: &DetectorConfig,
+) -> Result<Vec<HoleCandidate>, DetectError> {
+    check_image(img, cfg)?;
+    let s1 = stage1(img, cfg);
+    let f = cfg.p.downsample;
+    let mut out: Vec<HoleCandidate> = s1
+        .blobs
+        .iter()
+        .filter(|b| b.hole_like)
+        .map(|b| {
+            let (mut u0, mut v0, mut u1, mut v1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
+            for p in &b.contour.points {
+                u0 = u0.min(p[0]);
+                v0 = v0.min(p[1]);
+                u1 = u1.max(p[0]);
+                v1 = v1.max(p[1]);
+            }
+            let r_full = (b.area / std::f64::consts::PI).sqrt() * f as f64;
+            let margin = 0.5 * r_full + 8.0;
+            let lo_u = (f64::from(u0) * f as f64 - margin).max(0.0) as usize;
+            let lo_v = (f64::from(v0) * f as f64 - margin).max(0.0) as usize;
+            let hi_u = ((f64::from(u1 + 1) * f as f64 + margin) as usize).min(img.width());
+            let hi_v = ((f64::from(v1 + 1) * f as f64 + margin) as usize).min(img.height());
+            HoleCandidate {
+                region: Region {
+                    u0: lo_u,
+                    v0: lo_v,
+                    width: hi_u - lo_u,
+                    height: hi_v - lo_v,
+                },
+                approx_center: {
+                    let [u, v] = blob_centre(b, f);
+                    PixelPoint::new(u, v)
+                },
+                approx_radius: Pixels(r_full),
+            }
+        })
+        .collect();
+    // Raster order: sort by v, cut into rows where v jumps by more than the radius, then
+    // sort each row by u.
+    out.sort_by(|a, b| a.approx_center.v.total_cmp(&b.approx_center.v));
+    let mut rows: Vec<Vec<HoleCandidate>> = Vec::new();
+    for c in out {
+        match rows.last_mut() {
+            Some(row)
+                if c.approx_center.v - row[row.len() - 1].approx_center.v
+                    < c.approx_radius.0.max(1.0) =>
+            {
+                row.push(c)
+            }
+            _ => rows.push(vec![c]),
+        }
+    }
+    let mut out = Vec::new();
+    for mut row in rows {
+        row.sort_by(|a, b| a.approx_center.u.total_cmp(&b.approx_center.u));
+        out.extend(row);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+pub(crate) mod testimg {
+    //! Hand-drawn test images for the unit tests (the simulator in `src/sim` is the real
+    //! source of test images; these only exercise the stages before it exists).
+    use crate::image::{BitDepth, GreyImage};
+
+    /// A dark elliptic disc (level `inside`) on a bright ground (`outside`), 4x4
+    /// supersampled area coverage, plus deterministic pseudo-noise of amplitude `noise`.
+    pub fn disc(
+        w: usize,
+        h: usize,
+        e: &crate::detect::Ellipse,
+        inside: f64,
+        outside: f64,
+        noise: f64,
+    ) -> GreyImage {
+        let mut data = vec![0u16; w * h];
+        let mut state = 0x1234_5678_u64;
+        for v in 0..h {
+            for u in 0..w {
+                let mut c = 0;
+                for sv in 0..4 {
+                    for su in 0..4 {
+                        let x = u as f64 - 0.375 + su as f64 * 0.25;
+                        let y = v as f64 - 0.375 + sv as f64 * 0.25;
+                        if e.sampson_distance([x, y]) < 0.0 {
+                            c += 1;
+                        }
+                    }
+                }
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let r = ((state >> 33) as f64 / (1u64 << 31) as f64) - 0.5;
+                let f = c as f64 / 16.0;
+                let x = outside + (inside - outside) * f + noise * r;
+                data[v * w + u] = x.round().clamp(0.0, 255.0) as u16;
+            }
+        }
+        GreyImage::new(w, h, BitDepth::Eight, data).unwrap()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_method_finds_a_clean_disc() {
+        let truth = Ellipse::new(300.3, 200.7, 80.0, 70.0, 0.3).unwrap();
+        let img = testimg::disc(640, 480, &truth, 30.0, 200.0, 4.0);
+        let cfg = DetectorConfig::default();
+        for m in Method::ALL {
+            let d = detect(&img, m, &cfg).unwrap();
+            let err = d.center.distance(PixelPoint::new(truth.cu, truth.cv)).0;
+            let tol = match m {
+                Method::SaliencySnakeSubpixel => 0.02,
+                Method::LeastSquares | Method::SaliencySnake => 0.3,
+                Method::Hough => 3.0,
+            };
+            eprintln!("{m}: centre error {err:.5} px, rms {:.4}", d.rms_px.0);
+            assert!(err < tol, "{m}: {err} {d:?}");
+        }
+    }
+}

@@ -1,0 +1,180 @@
+//! Beyond the paper: sub-pixel edge refinement along the ellipse normals.
+//!
+//! From an ellipse close to the edge (the snake's fit), sample the grey-level profile along
+//! the outward normal at points about `spacing` px apart, over `[-search, +search]` px with
+//! bilinear interpolation every 0.5 px. The edge on that profile is the centroid of the
+//! positive part of the signed derivative (signed so that the expected polarity, inside to
+//! outside, is positive) over a window of `+-window` px around its maximum, recentred once;
+//! for a blurred step this is the point where the profile crosses the mean of its two
+//! levels, which is unbiased for any symmetric blur. Normals whose derivative peak is weaker
+//! than a third of the median peak (dust covering the edge, shadow) give no point. The edge
+//! points then go to the robust geometric fit ([`super::geometric`]), which rejects burrs
+//! and dust as outliers. The pass is run twice, the second from the first's result.
+
+use super::ellipse::Ellipse;
+use crate::image::GreyImage;
+
+/// Options of the sub-pixel stage.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct SubpixelParams {
+    /// Distance between normals along the ellipse (px).
+    pub spacing_px: f64,
+    /// Half-length of each normal profile (px).
+    pub search_px: f64,
+    /// Half-width of the centroid window (px).
+    pub window_px: f64,
+}
+
+/// Sample step along a normal (px).
+const STEP: f64 = 0.5;
+
+/// Bilinear interpolation; `None` outside the image.
+#[inline]
+fn bilinear(img: &GreyImage, u: f64, v: f64) -> Option<f64> {
+    let (w, h) = (img.width(), img.height());
+    if !(u >= 0.0 && v >= 0.0 && u <= (w - 1) as f64 && v <= (h - 1) as f64) {
+        return None;
+    }
+    let (u0, v0) = (u.floor() as usize, v.floor() as usize);
+    let (u1, v1) = ((u0 + 1).min(w - 1), (v0 + 1).min(h - 1));
+    let (fu, fv) = (u - u0 as f64, v - v0 as f64);
+    let p = img.pixels();
+    let at = |x: usize, y: usize| f64::from(p[y * w + x]);
+    Some(
+        (1.0 - fv) * ((1.0 - fu) * at(u0, v0) + fu * at(u1, v0))
+            + fv * ((1.0 - fu) * at(u0, v1) + fu * at(u1, v1)),
+    )
+}
+
+/// The sign of `outside - inside` grey levels around the ellipse (+1 for a dark hole on a
+/// bright surface), from profiles at +-search px.
+pub fn polarity(img: &GreyImage, e: &Ellipse, search_px: f64) -> f64 {
+    let n = 64;
+    let mut diff = 0.0;
+    for k in 0..n {
+        let t = k as f64 * std::f64::consts::TAU / n as f64;
+        let p = e.point_at(t);
+        let q = e.normal_at(t);
+        let inside = bilinear(img, p[0] - search_px * q[0], p[1] - search_px * q[1]);
+        let outside = bilinear(img, p[0] + search_px * q[0], p[1] + search_px * q[1]);
+        if let (Some(i), Some(o)) = (inside, outside) {
+            diff += o - i;
+        }
+    }
+    if diff >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
+/// Sub-pixel edge points along the normals of `e`.
+pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64; 2]> {
+    let sign = polarity(img, e, p.search_px);
+    let n = ((e.perimeter() / p.spacing_px).round() as usize).max(16);
+    let m = (p.search_px / STEP).round() as isize;
+    let len = (2 * m + 1) as usize;
+    let mut prof = vec![0f64; len];
+    let mut deriv = vec![0f64; len];
+    let mut found: Vec<([f64; 2], [f64; 2], f64, f64)> = Vec::with_capacity(n);
+    let half_w = p.window_px / STEP;
+    'normals: for k in 0..n {
+        let t = k as f64 * std::f64::consts::TAU / n as f64;
+        let c = e.point_at(t);
+        let q = e.normal_at(t);
+        for (j, slot) in prof.iter_mut().enumerate() {
+            let s = (j as isize - m) as f64 * STEP;
+            match bilinear(img, c[0] + s * q[0], c[1] + s * q[1]) {
+                Some(x) => *slot = x,
+                None => continue 'normals,
+            }
+        }
+        deriv[0] = 0.0;
+        deriv[len - 1] = 0.0;
+        for j in 1..len - 1 {
+            deriv[j] = sign * (prof[j + 1] - prof[j - 1]) / (2.0 * STEP);
+        }
+        let (jmax, &dmax) = deriv
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap_or((0, &0.0));
+        if !(dmax > 0.0) {
+            continue;
+        }
+        // Centroid of the positive derivative around the peak, recentred once.
+        let mut centre = jmax as f64;
+        for _ in 0..2 {
+            let lo = (centre - half_w).ceil().max(0.0) as usize;
+            let hi = ((centre + half_w).floor() as usize).min(len - 1);
+            let (mut sw, mut sj) = (0.0, 0.0);
+            for (j, &d) in deriv.iter().enumerate().take(hi + 1).skip(lo) {
+                if d > 0.0 {
+                    sw += d;
+                    sj += d * j as f64;
+                }
+            }
+            if sw <= 0.0 {
+                continue 'normals;
+            }
+            centre = sj / sw;
+        }
+        let s = (centre - m as f64) * STEP;
+        found.push((c, q, s, dmax));
+    }
+    if found.is_empty() {
+        return Vec::new();
+    }
+    let mut peaks: Vec<f64> = found.iter().map(|f| f.3).collect();
+    let mid = peaks.len() / 2;
+    let (_, med, _) = peaks.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    let min_peak = *med / 3.0;
+    found
+        .iter()
+        .filter(|f| f.3 >= min_peak)
+        .map(|(c, q, s, _)| [c[0] + s * q[0], c[1] + s * q[1]])
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::image::BitDepth;
+
+    /// A vertical blurred step edge at u = x0 with an analytic (erf-free, linear-ramp)
+    /// profile: level 20 for u < x0 - 1, 220 for u > x0 + 1, linear in between.
+    #[test]
+    fn edge_of_a_linear_ramp_is_its_midpoint() {
+        let (w, h) = (200, 200);
+        let cu = 100.0;
+        let cv = 100.0;
+        let r0 = 50.3;
+        // Radial ramp: the grey level is a function of the distance to the centre.
+        let data: Vec<u16> = (0..w * h)
+            .map(|i| {
+                let (u, v) = ((i % w) as f64, (i / w) as f64);
+                let r = (u - cu).hypot(v - cv);
+                let x = ((r - r0) / 4.0 + 0.5).clamp(0.0, 1.0);
+                (20.0 + 200.0 * x).round() as u16
+            })
+            .collect();
+        let img = GreyImage::new(w, h, BitDepth::Eight, data).unwrap();
+        let e = Ellipse::new(101.0, 99.0, 52.0, 49.0, 0.0).unwrap();
+        let pts = edge_points(
+            &img,
+            &e,
+            &SubpixelParams {
+                spacing_px: 1.0,
+                search_px: 6.0,
+                window_px: 3.0,
+            },
+        );
+        assert!(pts.len() > 300);
+        let mean_r = pts
+            .iter()
+            .map(|p| (p[0] - cu).hypot(p[1] - cv))
+            .sum::<f64>()
+            / pts.len() as f64;
+        assert!((mean_r - r0).abs() < 0.05, "{mean_r}");
+    }
+}

@@ -1,0 +1,125 @@
+//! Stage 2b of the saliency-snake method: seeded random six-point ellipse voting.
+//!
+//! Paper Section 3: "randomly select six points from the retrieved contours and fit an
+//! ellipse E_cand to them. Finally, vote for the candidate ellipse E_cand according to the
+//! distance threshold eps_d between contour points and the ellipse. If the number of
+//! candidate ellipses reaches M, retrieve the votes ... The ellipse with the largest number
+//! of votes is chosen as the initial contour of the snake model."
+//!
+//! Each candidate is the direct least-squares fit ([`super::conic`]) of six distinct points
+//! drawn by a ChaCha8 generator seeded from the configuration, so the result is reproducible
+//! bit for bit. A draw whose six points do not determine an ellipse is not a candidate (it
+//! is redrawn, at most `4 M` draws in all). A vote is a contour point within `eps_d`
+//! (Sampson distance) of the candidate. Ties go to the earlier candidate. The winner is then
+//! refit (direct least squares) to its own voters, which removes the six-point noise before
+//! the snake starts.
+
+use super::conic::fit_ellipse_direct;
+use super::ellipse::Ellipse;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The outcome of the vote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vote {
+    /// The winning ellipse, refit to its voters.
+    pub ellipse: Ellipse,
+    /// Votes of the winning candidate.
+    pub votes: usize,
+    /// Votes over the number of contour points.
+    pub vote_fraction: f64,
+    /// Candidates that were scored (at most M).
+    pub candidates: usize,
+}
+
+/// Counts the points within `eps_d` of the ellipse.
+pub fn count_votes(e: &Ellipse, points: &[[f64; 2]], eps_d: f64) -> usize {
+    points
+        .iter()
+        .filter(|p| e.sampson_distance(**p).abs() <= eps_d)
+        .count()
+}
+
+/// Runs the vote over `m` candidates; `None` when no six-point draw gave an ellipse
+/// (fewer than six points, or all draws degenerate).
+pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote> {
+    let n = points.len();
+    if n < 6 || m == 0 {
+        return None;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut best: Option<(Ellipse, usize)> = None;
+    let mut candidates = 0;
+    let mut draws = 0;
+    while candidates < m && draws < 4 * m {
+        draws += 1;
+        let mut idx = [0usize; 6];
+        let mut k = 0;
+        while k < 6 {
+            let i = rng.random_range(0..n);
+            if !idx[..k].contains(&i) {
+                idx[k] = i;
+                k += 1;
+            }
+        }
+        let six: Vec<[f64; 2]> = idx.iter().map(|&i| points[i]).collect();
+        let Ok(e) = fit_ellipse_direct(&six) else {
+            continue;
+        };
+        candidates += 1;
+        let votes = count_votes(&e, points, eps_d);
+        if best.as_ref().is_none_or(|(_, v)| votes > *v) {
+            best = Some((e, votes));
+        }
+    }
+    let (e, votes) = best?;
+    let voters: Vec<[f64; 2]> = points
+        .iter()
+        .filter(|p| e.sampson_distance(**p).abs() <= eps_d)
+        .copied()
+        .collect();
+    let refined = fit_ellipse_direct(&voters).unwrap_or(e);
+    let refined_votes = count_votes(&refined, points, eps_d);
+    let (ellipse, votes) = if refined_votes >= votes {
+        (refined, refined_votes)
+    } else {
+        (e, votes)
+    };
+    Some(Vote {
+        ellipse,
+        votes,
+        vote_fraction: votes as f64 / n as f64,
+        candidates,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vote_finds_the_ellipse_among_clutter_and_is_deterministic() {
+        let truth = Ellipse::new(80.0, 60.0, 30.0, 22.0, 0.5).unwrap();
+        let mut pts: Vec<[f64; 2]> = (0..200)
+            .map(|i| {
+                let p = truth.point_at(i as f64 * std::f64::consts::TAU / 200.0);
+                [p[0].round(), p[1].round()]
+            })
+            .collect();
+        // 30 % clutter: a straight "dust fibre" of points.
+        pts.extend((0..86).map(|i| [20.0 + i as f64, 10.0 + 0.3 * i as f64]));
+        let a = vote(&pts, 1.0, 200, 7).unwrap();
+        let b = vote(&pts, 1.0, 200, 7).unwrap();
+        assert_eq!(a, b);
+        assert!(
+            (a.ellipse.cu - 80.0).abs() < 0.3 && (a.ellipse.cv - 60.0).abs() < 0.3,
+            "{a:?}"
+        );
+        assert!(a.votes >= 195, "{a:?}");
+    }
+
+    #[test]
+    fn too_few_points_is_none() {
+        assert!(vote(&[[0.0, 0.0]; 5], 1.0, 10, 1).is_none());
+    }
+}
