@@ -13,6 +13,7 @@
 //! - [`image`]: the grey-level image type, decoding and atomic saving;
 //! - [`camera`]: the `Camera` trait;
 //! - [`atomic_file`]: never-half-written outputs;
+//! - [`axis`]: drill-axis verification (Section 5, steps 7-8) and the paper's Table 1;
 //! - [`uncertainty`]: Monte Carlo (JCGM 101/102) and GUM uncertainty evaluation, the vision
 //!   system's error model and budgets.
 //! - [`calib`]: the board calibration (Section 4);
@@ -26,6 +27,7 @@
 #![deny(missing_docs)]
 
 pub mod atomic_file;
+pub mod axis;
 pub mod calib;
 pub mod camera;
 pub mod detect;

@@ -19,12 +19,18 @@ struct Cli {
 enum Command {
     /// Detect the reference hole in images (paper Section 3).
     Detect(cli::detect::DetectArgs),
+    /// Re-compute the paper's Table 1 (target-to-drill-axis distances) from data/table1.csv.
+    Table1(cli::table1::Table1Args),
+    /// Fit the drill axis to laser-tracker points and give the target's distance to it.
+    VerifyAxis(cli::verify_axis::VerifyAxisArgs),
 }
 
 /// Runs one subcommand. Each arm delegates to its module's `run`.
 fn run(command: Command) -> Result<ExitCode, cli::CliError> {
     match command {
         Command::Detect(args) => cli::detect::run(args),
+        Command::Table1(args) => cli::table1::run(args),
+        Command::VerifyAxis(args) => cli::verify_axis::run(args),
     }
 }
 

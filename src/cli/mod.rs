@@ -1,6 +1,8 @@
 //! Subcommands of the `drillvision` program, one module each.
 
 pub mod detect;
+pub mod table1;
+pub mod verify_axis;
 
 /// An error that ends a subcommand: the message goes to stderr, the code is the exit status.
 #[derive(Debug)]
