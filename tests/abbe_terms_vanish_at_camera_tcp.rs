@@ -23,6 +23,10 @@ fn pose_error() -> impl Strategy<Value = SmallPoseError> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(1024))]
 
+    //= spec/eq02.md#independence-of-the-object-distance
+    //= type=test
+    //# The relative error read at the camera TCP MUST NOT depend on the object distance z, for any
+    //# bounded pose errors.
     #[test]
     fn abbe_terms_vanish_at_camera_tcp(
         robot in pose_error(), hole in pose_error(), z1 in 50.0f64..500.0, z2 in 50.0f64..500.0,

@@ -83,6 +83,9 @@ pub fn measured_relative_error_exact(
     robot_at_tcp: &SmallPoseError,
     hole: &SmallPoseError,
 ) -> PlanePoint {
+    //= spec/eq02.md#independence-of-the-object-distance
+    //# The relative error read at the camera TCP MUST NOT depend on the object distance z, for any
+    //# bounded pose errors.
     (robot_at_tcp.exact().inverse() * hole.exact())
         .translation_part()
         .xy()
