@@ -23,6 +23,8 @@ enum Command {
     Table1(cli::table1::Table1Args),
     /// Fit the drill axis to laser-tracker points and give the target's distance to it.
     VerifyAxis(cli::verify_axis::VerifyAxisArgs),
+    /// GUM budget and Monte Carlo (JCGM 101/102) of an uncertainty budget file.
+    Budget(cli::budget::BudgetArgs),
 }
 
 /// Runs one subcommand. Each arm delegates to its module's `run`.
@@ -31,6 +33,7 @@ fn run(command: Command) -> Result<ExitCode, cli::CliError> {
         Command::Detect(args) => cli::detect::run(args),
         Command::Table1(args) => cli::table1::run(args),
         Command::VerifyAxis(args) => cli::verify_axis::run(args),
+        Command::Budget(args) => cli::budget::run(args),
     }
 }
 

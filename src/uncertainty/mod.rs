@@ -19,6 +19,7 @@ pub mod bivariate;
 pub mod distributions;
 pub mod gum;
 pub mod montecarlo;
+pub mod report;
 pub mod special;
 pub mod summary;
 pub mod vision;

@@ -1,0 +1,204 @@
+//! `drillvision budget`: the GUM budget table and the Monte Carlo results of an uncertainty
+//! budget file (spec/uncertainty.md), a report directory, and campaign shards.
+
+use super::CliError;
+use clap::{Args, ValueEnum};
+use drillvision::uncertainty::montecarlo::{shard_range, MonteCarlo};
+use drillvision::uncertainty::report::{
+    evaluate, from_samples, merge_shards, parse_shard, sha256_hex, shard_bytes, simulate_both,
+    text_report, write_report, ShardHeader, Trials, SHARD_FORMAT,
+};
+use drillvision::uncertainty::vision::Budget;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Output format.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Human-readable tables.
+    Text,
+    /// The whole evaluation as JSON.
+    Json,
+}
+
+/// Arguments of `drillvision budget`.
+#[derive(Args, Debug)]
+pub struct BudgetArgs {
+    /// The budget file (TOML), e.g. data/budgets/paper.toml.
+    pub budget: PathBuf,
+    /// Fixed number of Monte Carlo trials per calibration method (default 1000000).
+    #[arg(long, conflicts_with = "adaptive")]
+    pub trials: Option<u64>,
+    /// Use the adaptive procedure of JCGM 101 7.9 for this many significant digits (1-6).
+    #[arg(long, value_name = "DIGITS")]
+    pub adaptive: Option<u32>,
+    /// Seed of the random streams (same seed, same result, any thread count).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output format on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Write report.md, SVG plots and results.json into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+    /// Run only shard i of n (1-based, e.g. 3/8) of the trials and write it to --out.
+    #[arg(long, value_name = "I/N", conflicts_with_all = ["adaptive", "merge", "report"])]
+    pub shard: Option<String>,
+    /// The shard file to write (with --shard).
+    #[arg(long, value_name = "FILE", requires = "shard")]
+    pub out: Option<PathBuf>,
+    /// Merge these shard files (instead of running trials) and report as for a single run.
+    #[arg(long, value_name = "SHARD", num_args = 1.., conflicts_with_all = ["adaptive", "trials"])]
+    pub merge: Vec<PathBuf>,
+    /// Worker threads (default: all cores; does not change results).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+fn parse_shard_arg(s: &str) -> Result<(u64, u64), CliError> {
+    let bad = || {
+        CliError::usage(format!(
+            "--shard `{s}`: expected I/N with 1 <= I <= N, e.g. 2/8"
+        ))
+    };
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (u64, u64) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if i == 0 || n == 0 || i > n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+/// A progress line on stderr for long runs, only when stderr is a terminal.
+struct Progress {
+    total: u64,
+    shown: AtomicU64,
+    enabled: bool,
+}
+
+impl Progress {
+    fn new(total: u64) -> Self {
+        Self {
+            total,
+            shown: AtomicU64::new(u64::MAX),
+            enabled: total >= 200_000 && std::io::stderr().is_terminal(),
+        }
+    }
+    fn update(&self, done: u64) {
+        if !self.enabled || self.total == 0 {
+            return;
+        }
+        let pct = (100 * done / self.total).min(100);
+        if self.shown.swap(pct, Ordering::Relaxed) != pct {
+            eprint!("\rbudget: {pct:3} % of {} trials", self.total);
+            if pct == 100 {
+                eprintln!();
+            }
+        }
+    }
+}
+
+/// Runs the subcommand.
+pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
+    let path = args.budget.display().to_string();
+    let (budget, bytes) = Budget::load(&path)?;
+    let mut mc = MonteCarlo::new(args.seed);
+    if let Some(t) = args.threads {
+        if t == 0 {
+            return Err(CliError::usage("--threads must be at least 1"));
+        }
+        mc = mc.with_threads(t);
+    }
+    let trials = args.trials.unwrap_or(1_000_000);
+    if trials < 10_000 && args.merge.is_empty() {
+        return Err(CliError::usage(format!(
+            "--trials {trials}: at least 10000 trials are needed for 95 % intervals and regions"
+        )));
+    }
+
+    if let Some(spec) = &args.shard {
+        let (i, n) = parse_shard_arg(spec)?;
+        let out = args
+            .out
+            .as_ref()
+            .ok_or_else(|| CliError::usage("--shard needs --out FILE"))?;
+        let range = shard_range(trials, i - 1, n)?;
+        let progress = Progress::new(range.end - range.start);
+        let s = simulate_both(&budget, &mc, range.clone(), &|k| progress.update(k))?;
+        let h = ShardHeader {
+            format: SHARD_FORMAT.into(),
+            budget_sha256: sha256_hex(&bytes),
+            seed: args.seed,
+            total_trials: trials,
+            shard: i,
+            shards: n,
+            first_trial: range.start,
+            trials: range.end - range.start,
+            outputs: s.outputs,
+        };
+        drillvision::atomic_file::write(out, &shard_bytes(&h, &s))
+            .map_err(|e| CliError::failed(format!("{}: {e}", out.display())))?;
+        eprintln!(
+            "budget: shard {i}/{n}: trials {}..{} written to {}",
+            range.start,
+            range.end,
+            out.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+
+    let (evaluation, samples) = if !args.merge.is_empty() {
+        let mut shards = Vec::new();
+        for p in &args.merge {
+            let b =
+                std::fs::read(p).map_err(|e| CliError::failed(format!("{}: {e}", p.display())))?;
+            shards.push(parse_shard(&b, &p.display().to_string())?);
+        }
+        let (seed, samples) = merge_shards(shards, &sha256_hex(&bytes))?;
+        (
+            from_samples(&budget, &path, &bytes, seed, &samples)?,
+            samples,
+        )
+    } else {
+        let t = match args.adaptive {
+            Some(d) => Trials::Adaptive(d),
+            None => Trials::Fixed(trials),
+        };
+        let progress = Progress::new(match t {
+            Trials::Fixed(m) => m,
+            Trials::Adaptive(_) => 0,
+        });
+        let e = evaluate(&budget, &path, &bytes, &t, &mc, &|k| progress.update(k))?;
+        // The report's scatter plots need the samples: regenerate them (deterministic).
+        let samples = if args.report.is_some() {
+            simulate_both(&budget, &mc, 0..e.trials, &|_| {})?
+        } else {
+            drillvision::uncertainty::Samples {
+                outputs: 8,
+                first_trial: 0,
+                values: Vec::new(),
+            }
+        };
+        (e, samples)
+    };
+    if let Some(dir) = &args.report {
+        write_report(dir, &evaluation, &samples, &budget)?;
+        eprintln!(
+            "budget: report written to {}",
+            dir.join("report.md").display()
+        );
+    }
+    match args.format {
+        Format::Text => print!("{}", text_report(&evaluation)),
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(&evaluation).map_err(CliError::failed)?
+        ),
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,918 @@
+//! Evaluation of a vision budget (GUM framework and Monte Carlo, with the conventional
+//! calibration beside it), its text/JSON presentation, the Markdown + SVG report, and the
+//! shard files of a campaign split over machines.
+
+use super::bivariate::{summarise_xy, BivariateSummary};
+use super::gum::{budget_rows, gum_framework, validate, BudgetRow, GufResult, Validation};
+use super::montecarlo::{AdaptiveConfig, AdaptiveStep, MonteCarlo, Samples, StabilityCheck};
+use super::summary::{fraction_at_most, summarise, ScalarSummary};
+use super::vision::{Budget, CalibrationMethod, OUTPUTS};
+use super::UncertaintyError;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The paper's Table 1 distances (mm), holes 1-6.
+pub const TABLE1_MM: [f64; 6] = [0.084, 0.077, 0.079, 0.108, 0.115, 0.141];
+
+/// The requirement the paper quotes for aircraft assembly: ±0.5 mm.
+pub const REQUIREMENT_MM: f64 = 0.5;
+
+/// How many trials.
+#[derive(Clone, Debug)]
+pub enum Trials {
+    /// A fixed number (JCGM 101 7.2).
+    Fixed(u64),
+    /// The adaptive procedure for this many significant digits (JCGM 101 7.9).
+    Adaptive(u32),
+}
+
+/// The Monte Carlo results of one calibration method.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct MethodResult {
+    /// Which calibration.
+    pub calibration: CalibrationMethod,
+    /// GUM framework for the four outputs.
+    pub guf: GufResult,
+    /// Budget table of hole_error_x.
+    pub budget_x: Vec<BudgetRow>,
+    /// Budget table of hole_error_y.
+    pub budget_y: Vec<BudgetRow>,
+    /// Monte Carlo summaries of the four outputs.
+    pub outputs: Vec<ScalarSummary>,
+    /// The radial hole error |e|.
+    pub radial: ScalarSummary,
+    /// The radial verification distance |e + tracker| (Table 1's quantity).
+    pub verified_radial: ScalarSummary,
+    /// JCGM 102 summary of (e_x, e_y).
+    pub xy: BivariateSummary,
+    /// JCGM 101 clause 8 on e_x and e_y (n_dig = 2, symmetric intervals).
+    pub validation: Vec<Validation>,
+    /// Fraction of trials with |e + tracker| <= each Table 1 distance.
+    pub table1_percentiles: Vec<f64>,
+    /// P(|e| <= 0.5 mm).
+    pub within_requirement: f64,
+}
+
+/// A whole budget evaluation.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct BudgetEvaluation {
+    /// The budget's title.
+    pub title: String,
+    /// The budget file name as given.
+    pub budget_path: String,
+    /// SHA-256 of the budget file's bytes.
+    pub budget_sha256: String,
+    /// The seed.
+    pub seed: u64,
+    /// M, trials per method.
+    pub trials: u64,
+    /// The adaptive record, when the adaptive procedure chose M.
+    pub adaptive: Option<AdaptiveRecord>,
+    /// The budget's own calibration method.
+    pub primary: MethodResult,
+    /// The other calibration method, same inputs and trials.
+    pub alternative: MethodResult,
+    /// The software version.
+    pub software: String,
+}
+
+/// The record of the adaptive procedure.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct AdaptiveRecord {
+    /// n_dig.
+    pub significant_digits: u32,
+    /// M per block.
+    pub block_size: u64,
+    /// h.
+    pub blocks: u64,
+    /// Whether it stabilised before the ceiling.
+    pub converged: bool,
+    /// The checks after each block.
+    pub history: Vec<AdaptiveStep>,
+}
+
+/// SHA-256 in lower-case hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .fold(String::new(), |mut s, b| {
+            let _ = write!(s, "{b:02x}");
+            s
+        })
+}
+
+fn other(c: CalibrationMethod) -> CalibrationMethod {
+    match c {
+        CalibrationMethod::Direct => CalibrationMethod::Conventional,
+        CalibrationMethod::Conventional => CalibrationMethod::Direct,
+    }
+}
+
+/// Runs the Monte Carlo trials `range` of both calibration methods: 8 values per trial
+/// (the budget's method's four outputs, then the other method's four).
+pub fn simulate_both(
+    budget: &Budget,
+    mc: &MonteCarlo,
+    range: std::ops::Range<u64>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Samples, UncertaintyError> {
+    let inputs = budget.input_set();
+    let m1 = budget.model()?;
+    let m2 = budget
+        .with_calibration(other(budget.model.calibration))
+        .model()?;
+    let n = range.end - range.start;
+    let s1 = mc.simulate(&m1, &inputs, range.clone(), &|k| progress(k / 2))?;
+    let s2 = mc.simulate(&m2, &inputs, range.clone(), &|k| progress(n / 2 + k / 2))?;
+    let mut values = Vec::with_capacity(s1.values.len() * 2);
+    for (a, b) in s1.values.chunks_exact(4).zip(s2.values.chunks_exact(4)) {
+        values.extend_from_slice(a);
+        values.extend_from_slice(b);
+    }
+    Ok(Samples {
+        outputs: 8,
+        first_trial: range.start,
+        values,
+    })
+}
+
+/// Evaluates a budget: GUF and Monte Carlo for the budget's calibration and the other one.
+/// With `Trials::Adaptive` the number of trials is chosen on the budget's method and the
+/// alternative is run with the same number.
+pub fn evaluate(
+    budget: &Budget,
+    budget_path: &str,
+    budget_bytes: &[u8],
+    trials: &Trials,
+    mc: &MonteCarlo,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<BudgetEvaluation, UncertaintyError> {
+    let (samples, adaptive) = match *trials {
+        Trials::Fixed(m) => (simulate_both(budget, mc, 0..m, progress)?, None),
+        Trials::Adaptive(digits) => {
+            let mut cfg = AdaptiveConfig::new(digits);
+            cfg.coverage = budget.model.coverage;
+            cfg.max_trials = 50_000_000;
+            let run = mc.adaptive(&budget.model()?, &budget.input_set(), &cfg, progress)?;
+            let m = run.samples.trials() as u64;
+            let rec = AdaptiveRecord {
+                significant_digits: digits,
+                block_size: run.block_size,
+                blocks: run.blocks,
+                converged: run.converged,
+                history: run.history,
+            };
+            (simulate_both(budget, mc, 0..m, &|_| {})?, Some(rec))
+        }
+    };
+    let mut e = from_samples(budget, budget_path, budget_bytes, mc.seed, &samples)?;
+    e.adaptive = adaptive;
+    Ok(e)
+}
+
+/// Builds the evaluation from the 8-value samples of [`simulate_both`] (also the merge of
+/// shards).
+pub fn from_samples(
+    budget: &Budget,
+    budget_path: &str,
+    budget_bytes: &[u8],
+    seed: u64,
+    samples: &Samples,
+) -> Result<BudgetEvaluation, UncertaintyError> {
+    if samples.outputs != 8 {
+        return Err(UncertaintyError::Shard(format!(
+            "expected 8 values per trial, found {}",
+            samples.outputs
+        )));
+    }
+    let primary = method_result(budget, budget.model.calibration, samples, 0)?;
+    let alt_budget = budget.with_calibration(other(budget.model.calibration));
+    let alternative = method_result(&alt_budget, alt_budget.model.calibration, samples, 4)?;
+    Ok(BudgetEvaluation {
+        title: budget.title.clone(),
+        budget_path: budget_path.to_string(),
+        budget_sha256: sha256_hex(budget_bytes),
+        seed,
+        trials: samples.trials() as u64,
+        adaptive: None,
+        primary,
+        alternative,
+        software: crate::SOFTWARE_VERSION.to_string(),
+    })
+}
+
+fn method_result(
+    budget: &Budget,
+    calibration: CalibrationMethod,
+    samples: &Samples,
+    offset: usize,
+) -> Result<MethodResult, UncertaintyError> {
+    let p = budget.model.coverage;
+    let model = budget.model()?;
+    let inputs = budget.input_set();
+    let guf = gum_framework(&model, &inputs, p)?;
+    let names = budget.names();
+    let units = budget.units();
+    let cols: Vec<Vec<f64>> = (0..4).map(|j| samples.column(offset + j)).collect();
+    let outputs = cols
+        .iter()
+        .map(|c| summarise(c, p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let radial_v: Vec<f64> = cols[0]
+        .iter()
+        .zip(&cols[1])
+        .map(|(x, y)| x.hypot(*y))
+        .collect();
+    let verified_v: Vec<f64> = cols[2]
+        .iter()
+        .zip(&cols[3])
+        .map(|(x, y)| x.hypot(*y))
+        .collect();
+    let xy = summarise_xy(
+        &cols[0],
+        &cols[1],
+        p,
+        Some(budget.model.tolerance_radius_mm),
+    )?;
+    let validation = (0..2)
+        .map(|i| {
+            validate(
+                guf.interval(i),
+                guf.standard_uncertainty[i],
+                outputs[i].symmetric,
+                2,
+            )
+        })
+        .collect();
+    Ok(MethodResult {
+        calibration,
+        budget_x: budget_rows(&guf, &inputs, &names, &units, 0),
+        budget_y: budget_rows(&guf, &inputs, &names, &units, 1),
+        table1_percentiles: TABLE1_MM
+            .iter()
+            .map(|d| fraction_at_most(&verified_v, *d))
+            .collect(),
+        within_requirement: fraction_at_most(&radial_v, REQUIREMENT_MM),
+        radial: summarise(&radial_v, p)?,
+        verified_radial: summarise(&verified_v, p)?,
+        guf,
+        outputs,
+        xy,
+        validation,
+    })
+}
+
+fn cal_name(c: CalibrationMethod) -> &'static str {
+    match c {
+        CalibrationMethod::Direct => "direct camera-TCP calibration (eq. 5)",
+        CalibrationMethod::Conventional => "conventional hand-eye calibration (eq. 4)",
+    }
+}
+
+/// The GUM budget table of one output as fixed-width text (snapshot-tested).
+pub fn budget_table(rows: &[BudgetRow], output: &str, guf: &GufResult, i: usize) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<24} {:>5} {:>12} {:>11} {:<22} {:>11} {:>11} {:>7}",
+        "quantity", "unit", "estimate", "u(x)", "distribution", "c", "|c| u / mm", "share"
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{:<24} {:>5} {:>12.4e} {:>11.3e} {:<22} {:>11.3e} {:>11.3e} {:>6.1}%",
+            r.quantity,
+            r.unit,
+            r.estimate,
+            r.standard_uncertainty,
+            r.distribution,
+            r.sensitivity,
+            r.contribution,
+            100.0 * r.share
+        );
+    }
+    let nu = guf.effective_dof[i];
+    let _ = writeln!(
+        s,
+        "{output}: y = {:.6} mm, u_c = {:.6} mm, nu_eff = {}, k = {:.3}, U({:.0} %) = {:.6} mm (sensitivities: {:?})",
+        guf.estimate[i],
+        guf.standard_uncertainty[i],
+        if nu.is_finite() { format!("{nu:.1}") } else { "inf".into() },
+        guf.coverage_factor[i],
+        100.0 * guf.coverage,
+        guf.expanded_uncertainty[i],
+        guf.sensitivity_source
+    );
+    s
+}
+
+fn method_text(s: &mut String, m: &MethodResult, p: f64) {
+    let _ = writeln!(s, "== {} ==", cal_name(m.calibration));
+    let _ = writeln!(s, "-- GUM budget, {} --", OUTPUTS[0]);
+    s.push_str(&budget_table(&m.budget_x, OUTPUTS[0], &m.guf, 0));
+    let _ = writeln!(s, "-- GUM budget, {} --", OUTPUTS[1]);
+    s.push_str(&budget_table(&m.budget_y, OUTPUTS[1], &m.guf, 1));
+    let _ = writeln!(s, "-- Monte Carlo (JCGM 101/102) --");
+    for (j, o) in m.outputs.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{:<13} y = {:+.6} mm  u = {:.6} mm  {:.0} % symmetric [{:+.6}, {:+.6}]  shortest [{:+.6}, {:+.6}]",
+            OUTPUTS[j],
+            o.estimate,
+            o.standard_uncertainty,
+            100.0 * p,
+            o.symmetric.low,
+            o.symmetric.high,
+            o.shortest.low,
+            o.shortest.high
+        );
+    }
+    for (j, v) in m.validation.iter().enumerate() {
+        let _ =
+            writeln!(
+            s,
+            "GUF validation ({}, n_dig = {}): d_low = {:.2e}, d_high = {:.2e}, delta = {:.1e}: {}",
+            OUTPUTS[j],
+            v.significant_digits,
+            v.d_low,
+            v.d_high,
+            v.tolerance,
+            if v.validated { "validated" } else { "NOT validated" }
+        );
+    }
+    let xy = &m.xy;
+    let _ = writeln!(
+        s,
+        "XY error: covariance [[{:.3e}, {:.3e}], [{:.3e}, {:.3e}]] mm^2, r = {:+.3}",
+        xy.covariance[0][0],
+        xy.covariance[0][1],
+        xy.covariance[1][0],
+        xy.covariance[1][1],
+        xy.correlation
+    );
+    let _ = writeln!(
+        s,
+        "{:.0} % coverage ellipse: k_p = {:.4}, semi-axes {:.4} / {:.4} mm at {:.1} deg; coverage circle radius {:.4} mm",
+        100.0 * p,
+        xy.ellipse.k_p,
+        xy.ellipse.semi_axes[0],
+        xy.ellipse.semi_axes[1],
+        xy.ellipse.angle.to_degrees(),
+        xy.circle_radius
+    );
+    let _ = writeln!(
+        s,
+        "radial hole error |e|: mean {:.4} mm, {:.0} % shortest [{:.4}, {:.4}] mm; P(|e| <= {} mm) = {:.6}",
+        m.radial.estimate,
+        100.0 * p,
+        m.radial.shortest.low,
+        m.radial.shortest.high,
+        REQUIREMENT_MM,
+        m.within_requirement
+    );
+    let _ = writeln!(
+        s,
+        "predicted Table 1 distance |e + tracker|: mean {:.4} mm, {:.0} % symmetric [{:.4}, {:.4}] mm",
+        m.verified_radial.estimate,
+        100.0 * p,
+        m.verified_radial.symmetric.low,
+        m.verified_radial.symmetric.high
+    );
+    let pct: Vec<String> = TABLE1_MM
+        .iter()
+        .zip(&m.table1_percentiles)
+        .map(|(d, q)| format!("{d:.3} mm -> {:.1} %", 100.0 * q))
+        .collect();
+    let _ = writeln!(
+        s,
+        "Table 1 distances as percentiles of the prediction: {}",
+        pct.join(", ")
+    );
+}
+
+/// The whole evaluation as text (the CLI's `--format text`).
+pub fn text_report(e: &BudgetEvaluation) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{}", e.title);
+    let _ = writeln!(
+        s,
+        "budget {} (sha256 {}), seed {}, {} trials per method, {}",
+        e.budget_path, e.budget_sha256, e.seed, e.trials, e.software
+    );
+    if let Some(a) = &e.adaptive {
+        let _ = writeln!(
+            s,
+            "adaptive procedure (JCGM 101 7.9.4): n_dig = {}, {} blocks of {} trials, {}",
+            a.significant_digits,
+            a.blocks,
+            a.block_size,
+            if a.converged {
+                "stabilised"
+            } else {
+                "NOT stabilised (trial ceiling)"
+            }
+        );
+    }
+    let p = e.primary.guf.coverage;
+    method_text(&mut s, &e.primary, p);
+    let _ = writeln!(s);
+    method_text(&mut s, &e.alternative, p);
+    s
+}
+
+fn svg_header(w: f64, h: f64) -> String {
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n"
+    )
+}
+
+/// SVG histogram of the radial errors with the Table 1 distances and the requirement marked.
+pub fn histogram_svg(m: &MethodResult) -> String {
+    let (w, h, l, b) = (640.0, 320.0, 50.0, 40.0);
+    let hist = &m.verified_radial.histogram;
+    let hist_e = &m.radial.histogram;
+    let xmax = (hist.low + hist.width * hist.counts.len() as f64)
+        .max(hist_e.low + hist_e.width * hist_e.counts.len() as f64)
+        .max(0.16);
+    let sx = |x: f64| l + (w - l - 10.0) * x / xmax;
+    let dens = |c: u64, width: f64, n: usize| c as f64 / (n as f64 * width);
+    let n = m.radial.trials;
+    let ymax = hist
+        .counts
+        .iter()
+        .map(|c| dens(*c, hist.width, n))
+        .chain(hist_e.counts.iter().map(|c| dens(*c, hist_e.width, n)))
+        .fold(0.0, f64::max)
+        .max(1e-12);
+    let sy = |y: f64| h - b - (h - b - 20.0) * y / ymax;
+    let mut s = svg_header(w, h);
+    for (hh, colour, label, yl) in [
+        (hist_e, "#4a7fb5", "|e| drilled hole", 14.0),
+        (hist, "#d08a2e", "|e + tracker| (Table 1 quantity)", 28.0),
+    ] {
+        let mut path = format!("M {:.1} {:.1}", sx(hh.low), sy(0.0));
+        for (i, c) in hh.counts.iter().enumerate() {
+            let x0 = hh.low + hh.width * i as f64;
+            let y = sy(dens(*c, hh.width, n));
+            let _ = write!(
+                path,
+                " L {:.1} {:.1} L {:.1} {:.1}",
+                sx(x0),
+                y,
+                sx(x0 + hh.width),
+                y
+            );
+        }
+        let _ = write!(
+            path,
+            " L {:.1} {:.1}",
+            sx(hh.low + hh.width * hh.counts.len() as f64),
+            sy(0.0)
+        );
+        let _ = writeln!(
+            s,
+            "<path d=\"{path}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>"
+        );
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{yl}\" fill=\"{colour}\">{label}</text>",
+            w - 260.0
+        );
+    }
+    for d in TABLE1_MM {
+        let _ = writeln!(
+            s,
+            "<line x1=\"{0:.1}\" x2=\"{0:.1}\" y1=\"{1:.1}\" y2=\"{2:.1}\" stroke=\"#b22\" stroke-dasharray=\"3,2\"/>",
+            sx(d),
+            sy(0.0),
+            sy(ymax * 0.9)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<text x=\"{:.1}\" y=\"{:.1}\" fill=\"#b22\">Table 1</text>",
+        sx(0.077),
+        sy(ymax * 0.92)
+    );
+    let _ = writeln!(
+        s,
+        "<line x1=\"{l}\" x2=\"{}\" y1=\"{1:.1}\" y2=\"{1:.1}\" stroke=\"black\"/>",
+        w - 10.0,
+        sy(0.0)
+    );
+    for i in 0..=4 {
+        let x = xmax * i as f64 / 4.0;
+        let _ = writeln!(
+            s,
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{x:.3}</text>",
+            sx(x),
+            h - b + 15.0
+        );
+    }
+    let _ = writeln!(s, "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">radial error / mm (probability density)</text>", w / 2.0, h - 5.0);
+    s.push_str("</svg>\n");
+    s
+}
+
+/// SVG scatter of (a subsample of) the XY errors with the coverage ellipse and circle.
+pub fn ellipse_svg(m: &MethodResult, samples: &Samples, offset: usize) -> String {
+    let size = 420.0;
+    let c = size / 2.0;
+    let xy = &m.xy;
+    let lim = (xy.circle_radius.max(xy.ellipse.semi_axes[0]) * 1.4).max(1e-9);
+    let sc = |v: f64| c + (size / 2.0 - 10.0) * v / lim;
+    let mut s = svg_header(size, size);
+    let step = (samples.trials() / 3000).max(1);
+    for t in (0..samples.trials()).step_by(step) {
+        let x = samples.values[t * samples.outputs + offset];
+        let y = samples.values[t * samples.outputs + offset + 1];
+        let _ = writeln!(
+            s,
+            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"1\" fill=\"#4a7fb5\" fill-opacity=\"0.4\"/>",
+            sc(x),
+            sc(-y)
+        );
+    }
+    let pts: Vec<String> = xy
+        .ellipse
+        .outline(120)
+        .iter()
+        .map(|p| format!("{:.1},{:.1}", sc(p[0]), sc(-p[1])))
+        .collect();
+    let _ = writeln!(
+        s,
+        "<polyline points=\"{}\" fill=\"none\" stroke=\"#b22\" stroke-width=\"1.5\"/>",
+        pts.join(" ")
+    );
+    let _ = writeln!(
+        s,
+        "<circle cx=\"{c}\" cy=\"{c}\" r=\"{:.1}\" fill=\"none\" stroke=\"black\" stroke-dasharray=\"4,3\"/>",
+        sc(xy.circle_radius) - c
+    );
+    let _ = writeln!(s, "<text x=\"10\" y=\"16\">XY hole error, +-{lim:.3} mm; red: {:.0} % ellipse; dashed: {:.0} % circle r = {:.4} mm</text>", 100.0 * xy.ellipse.p, 100.0 * xy.ellipse.p, xy.circle_radius);
+    s.push_str("</svg>\n");
+    s
+}
+
+/// SVG of the adaptive procedure's convergence: 2 s of each statistic vs δ, per block.
+pub fn convergence_svg(a: &AdaptiveRecord) -> String {
+    let (w, h, l, b) = (640.0, 320.0, 60.0, 40.0);
+    let mut s = svg_header(w, h);
+    let n = a.history.len().max(1);
+    let mut vals: Vec<f64> = Vec::new();
+    for st in &a.history {
+        for o in st.outputs.iter().take(2) {
+            vals.extend([
+                o.tolerance,
+                o.two_s_estimate,
+                o.two_s_uncertainty,
+                o.two_s_low,
+                o.two_s_high,
+            ]);
+        }
+    }
+    let pos: Vec<f64> = vals.iter().copied().filter(|v| *v > 0.0).collect();
+    let (lo, hi) = pos
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
+    let (lo, hi) = if lo.is_finite() {
+        (lo.log10() - 0.2, hi.log10() + 0.2)
+    } else {
+        (-6.0, 0.0)
+    };
+    let sx = |i: usize| l + (w - l - 20.0) * i as f64 / n as f64;
+    let sy = |v: f64| h - b - (h - b - 20.0) * (v.max(1e-300).log10() - lo) / (hi - lo);
+    type Series = (&'static str, &'static str, fn(&StabilityCheck) -> f64);
+    let series: [Series; 5] = [
+        ("delta", "black", |o| o.tolerance),
+        ("2 s_y", "#4a7fb5", |o| o.two_s_estimate),
+        ("2 s_u", "#d08a2e", |o| o.two_s_uncertainty),
+        ("2 s_low", "#3a9a5b", |o| o.two_s_low),
+        ("2 s_high", "#b22", |o| o.two_s_high),
+    ];
+    for (k, (name, colour, f)) in series.iter().enumerate() {
+        let pts: Vec<String> = a
+            .history
+            .iter()
+            .enumerate()
+            .map(|(i, st)| format!("{:.1},{:.1}", sx(i + 1), sy(f(&st.outputs[0]))))
+            .collect();
+        let _ = writeln!(
+            s,
+            "<polyline points=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>",
+            pts.join(" ")
+        );
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" fill=\"{colour}\">{name}</text>",
+            w - 90.0,
+            20.0 + 14.0 * k as f64
+        );
+    }
+    let _ = writeln!(s, "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">blocks h of {} trials ({}; log scale, mm)</text>", w / 2.0, h - 8.0, a.block_size, OUTPUTS[0]);
+    s.push_str("</svg>\n");
+    s
+}
+
+fn md_budget(s: &mut String, rows: &[BudgetRow]) {
+    s.push_str("| quantity | unit | estimate | u(x) | distribution | c | \\|c\\| u / mm | share of u² |\n|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.4e} | {:.3e} | {} | {:.3e} | {:.3e} | {:.1} % |",
+            r.quantity,
+            r.unit,
+            r.estimate,
+            r.standard_uncertainty,
+            r.distribution,
+            r.sensitivity,
+            r.contribution,
+            100.0 * r.share
+        );
+    }
+}
+
+/// Writes the report (report.md, histogram.svg, ellipse.svg, convergence.svg when adaptive,
+/// results.json) into `dir`, each file atomically.
+pub fn write_report(
+    dir: &Path,
+    e: &BudgetEvaluation,
+    samples: &Samples,
+    budget: &Budget,
+) -> Result<(), UncertaintyError> {
+    let io = |path: &Path, source: std::io::Error| UncertaintyError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    std::fs::create_dir_all(dir).map_err(|err| io(dir, err))?;
+    let put = |name: &str, text: &str| {
+        let p = dir.join(name);
+        crate::atomic_file::write(&p, text.as_bytes()).map_err(|err| io(&p, err))
+    };
+    put("histogram.svg", &histogram_svg(&e.primary))?;
+    put("ellipse.svg", &ellipse_svg(&e.primary, samples, 0))?;
+    put(
+        "ellipse_alternative.svg",
+        &ellipse_svg(&e.alternative, samples, 4),
+    )?;
+    if let Some(a) = &e.adaptive {
+        put("convergence.svg", &convergence_svg(a))?;
+    }
+    let json = serde_json::to_string_pretty(e).map_err(|err| UncertaintyError::Setting {
+        setting: "report",
+        message: err.to_string(),
+    })?;
+    put("results.json", &json)?;
+    let mut s = String::new();
+    let p = e.primary.guf.coverage;
+    let _ = writeln!(s, "# Uncertainty report: {}\n", e.title);
+    let _ = writeln!(
+        s,
+        "- budget file: `{}`, SHA-256 `{}`",
+        e.budget_path, e.budget_sha256
+    );
+    let _ = writeln!(
+        s,
+        "- seed {}, {} Monte Carlo trials per calibration method",
+        e.seed, e.trials
+    );
+    let _ = writeln!(s, "- software: {}", e.software);
+    let _ = writeln!(s, "- model: `spec/uncertainty.md`; engine: `spec/montecarlo.md` (JCGM 101:2008, JCGM 102:2011)");
+    let _ = writeln!(
+        s,
+        "- measurement mode {:?}, {} iterations; coverage probability {p}\n",
+        budget.model.mode, budget.model.iterations
+    );
+    let _ = writeln!(s, "## Prediction vs the paper\n");
+    s.push_str("| | direct (eq. 5) | conventional (eq. 4) |\n|---|---|---|\n");
+    let (d, c) = if e.primary.calibration == CalibrationMethod::Direct {
+        (&e.primary, &e.alternative)
+    } else {
+        (&e.alternative, &e.primary)
+    };
+    let row = |s: &mut String, name: &str, f: &dyn Fn(&MethodResult) -> String| {
+        let _ = writeln!(s, "| {name} | {} | {} |", f(d), f(c));
+    };
+    row(&mut s, "u(e_x), u(e_y) / mm (MC)", &|m| {
+        format!(
+            "{:.4}, {:.4}",
+            m.outputs[0].standard_uncertainty, m.outputs[1].standard_uncertainty
+        )
+    });
+    row(&mut s, "mean radial error / mm", &|m| {
+        format!("{:.4}", m.radial.estimate)
+    });
+    row(
+        &mut s,
+        &format!("{:.0} % coverage circle radius / mm", 100.0 * p),
+        &|m| format!("{:.4}", m.xy.circle_radius),
+    );
+    row(&mut s, "P(\\|e\\| <= 0.5 mm)", &|m| {
+        format!("{:.6}", m.within_requirement)
+    });
+    row(&mut s, "predicted Table 1 distance, mean / mm", &|m| {
+        format!("{:.4}", m.verified_radial.estimate)
+    });
+    row(
+        &mut s,
+        &format!(
+            "predicted Table 1 distance, {:.0} % interval / mm",
+            100.0 * p
+        ),
+        &|m| {
+            format!(
+                "[{:.4}, {:.4}]",
+                m.verified_radial.symmetric.low, m.verified_radial.symmetric.high
+            )
+        },
+    );
+    let _ = writeln!(s, "\nPaper, Table 1 (laser tracker): 0.084, 0.077, 0.079, 0.108, 0.115, 0.141 mm (mean 0.1007 mm); requirement ±0.5 mm.");
+    let pct: Vec<String> = TABLE1_MM
+        .iter()
+        .zip(&d.table1_percentiles)
+        .map(|(x, q)| format!("{x:.3} mm at {:.1} %", 100.0 * q))
+        .collect();
+    let _ = writeln!(
+        s,
+        "Each measured distance as a percentile of the direct-calibration prediction: {}.\n",
+        pct.join("; ")
+    );
+    s.push_str(
+        "![radial error](histogram.svg)\n\n![XY error and coverage regions](ellipse.svg)\n\n",
+    );
+    for m in [&e.primary, &e.alternative] {
+        let _ = writeln!(s, "## GUM budget: {}\n", cal_name(m.calibration));
+        for (i, rows) in [&m.budget_x, &m.budget_y].iter().enumerate() {
+            let _ = writeln!(s, "### {}\n", OUTPUTS[i]);
+            md_budget(&mut s, rows);
+            let _ = writeln!(
+                s,
+                "\nu_c = {:.6} mm, ν_eff = {}, k = {:.3}, U = {:.6} mm; Monte Carlo u = {:.6} mm, {:.0} % interval [{:.6}, {:.6}] mm; GUF {} (JCGM 101 clause 8, n_dig = 2, δ = {:.1e} mm).\n",
+                m.guf.standard_uncertainty[i],
+                if m.guf.effective_dof[i].is_finite() { format!("{:.1}", m.guf.effective_dof[i]) } else { "∞".into() },
+                m.guf.coverage_factor[i],
+                m.guf.expanded_uncertainty[i],
+                m.outputs[i].standard_uncertainty,
+                100.0 * p,
+                m.outputs[i].symmetric.low,
+                m.outputs[i].symmetric.high,
+                if m.validation[i].validated { "validated" } else { "not validated" },
+                m.validation[i].tolerance
+            );
+        }
+    }
+    if let Some(a) = &e.adaptive {
+        let _ = writeln!(
+            s,
+            "## Adaptive procedure\n\nn_dig = {}, {} blocks of {} trials: {}.\n\n![convergence](convergence.svg)\n",
+            a.significant_digits,
+            a.blocks,
+            a.block_size,
+            if a.converged { "stabilised" } else { "not stabilised before the trial ceiling" }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "## Inputs\n\n| input | unit | distribution | source |\n|---|---|---|---|"
+    );
+    for i in &budget.inputs {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:?} | {} |",
+            i.name,
+            i.unit,
+            i.distribution,
+            i.source.replace('|', "/")
+        );
+    }
+    put("report.md", &s)
+}
+
+/// The header of a shard file (a JSON line followed by the little-endian f64 values).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShardHeader {
+    /// `drillvision-budget-shard/1`.
+    pub format: String,
+    /// SHA-256 of the budget file.
+    pub budget_sha256: String,
+    /// The seed.
+    pub seed: u64,
+    /// Trials of the whole campaign.
+    pub total_trials: u64,
+    /// 1-based shard index.
+    pub shard: u64,
+    /// Number of shards.
+    pub shards: u64,
+    /// First trial held.
+    pub first_trial: u64,
+    /// Trials held.
+    pub trials: u64,
+    /// Values per trial.
+    pub outputs: usize,
+}
+
+/// The shard format tag.
+pub const SHARD_FORMAT: &str = "drillvision-budget-shard/1";
+
+/// Serialises a shard.
+pub fn shard_bytes(h: &ShardHeader, s: &Samples) -> Vec<u8> {
+    let mut out = serde_json::to_vec(h).unwrap_or_default();
+    out.push(b'\n');
+    out.reserve(s.values.len() * 8);
+    for v in &s.values {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+/// Parses a shard.
+pub fn parse_shard(bytes: &[u8], path: &str) -> Result<(ShardHeader, Samples), UncertaintyError> {
+    let bad = |m: String| UncertaintyError::Shard(format!("{path}: {m}"));
+    let nl = bytes
+        .iter()
+        .position(|b| *b == b'\n')
+        .ok_or_else(|| bad("no header line".into()))?;
+    let h: ShardHeader =
+        serde_json::from_slice(&bytes[..nl]).map_err(|e| bad(format!("bad header: {e}")))?;
+    if h.format != SHARD_FORMAT {
+        return Err(bad(format!(
+            "format `{}` is not `{SHARD_FORMAT}`",
+            h.format
+        )));
+    }
+    let body = &bytes[nl + 1..];
+    let expect = h.trials as usize * h.outputs * 8;
+    if body.len() != expect {
+        return Err(bad(format!(
+            "{} bytes of values, expected {expect} (truncated file?)",
+            body.len()
+        )));
+    }
+    let values = body
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect();
+    Ok((
+        h.clone(),
+        Samples {
+            outputs: h.outputs,
+            first_trial: h.first_trial,
+            values,
+        },
+    ))
+}
+
+/// Merges shards (any order) into the samples of the whole campaign, checking that they come
+/// from the same budget and seed and cover every trial exactly once.
+pub fn merge_shards(
+    mut shards: Vec<(ShardHeader, Samples)>,
+    budget_sha256: &str,
+) -> Result<(u64, Samples), UncertaintyError> {
+    let Some(first) = shards.first().map(|s| s.0.clone()) else {
+        return Err(UncertaintyError::Shard("no shard files given".into()));
+    };
+    for (h, _) in &shards {
+        if h.budget_sha256 != budget_sha256 {
+            return Err(UncertaintyError::Shard(format!(
+                "shard {}/{} was made from another budget file (sha256 {})",
+                h.shard, h.shards, h.budget_sha256
+            )));
+        }
+        if h.seed != first.seed || h.total_trials != first.total_trials || h.shards != first.shards
+        {
+            return Err(UncertaintyError::Shard(format!(
+                "shard {}/{} has seed {} and {} trials, shard {}/{} has seed {} and {} trials",
+                h.shard,
+                h.shards,
+                h.seed,
+                h.total_trials,
+                first.shard,
+                first.shards,
+                first.seed,
+                first.total_trials
+            )));
+        }
+    }
+    shards.sort_by_key(|s| s.0.first_trial);
+    let mut it = shards.into_iter();
+    let (_, mut all) = it.next().expect("non-empty");
+    if all.first_trial != 0 {
+        return Err(UncertaintyError::Shard(format!(
+            "the first shard starts at trial {} (shard 1 missing?)",
+            all.first_trial
+        )));
+    }
+    for (_, s) in it {
+        all.append(s)?;
+    }
+    if all.trials() as u64 != first.total_trials {
+        return Err(UncertaintyError::Shard(format!(
+            "the shards hold {} of {} trials (a shard is missing)",
+            all.trials(),
+            first.total_trials
+        )));
+    }
+    Ok((first.seed, all))
+}
