@@ -1,10 +1,9 @@
 //! Subcommands of the `drillvision` program, one module each.
 
+pub mod budget;
 pub mod detect;
 pub mod table1;
 pub mod verify_axis;
-pub mod budget;
-pub mod detect;
 
 /// An error that ends a subcommand: the message goes to stderr, the code is the exit status.
 #[derive(Debug)]
