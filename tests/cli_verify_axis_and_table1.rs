@@ -173,3 +173,27 @@ fn table1_command_prints_the_six_rows_and_fails_on_disagreement() {
     assert!(!missing.status.success());
     assert!(String::from_utf8_lossy(&missing.stderr).contains("cannot read"));
 }
+
+#[test]
+fn table1_json_snapshot() {
+    let out = bin()
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["table1", "data/table1.csv", "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Round the floats to 1e-6 mm so the snapshot does not depend on the last bits.
+    fn round(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Number(n) if n.is_f64() => {
+                *v = serde_json::json!((n.as_f64().unwrap() * 1e6).round() / 1e6)
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(round),
+            serde_json::Value::Object(o) => o.values_mut().for_each(round),
+            _ => {}
+        }
+    }
+    round(&mut v);
+    insta::assert_json_snapshot!("table1_json", v);
+}
