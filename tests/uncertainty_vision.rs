@@ -69,9 +69,9 @@ fn each_input_alone_moves_the_output_by_its_sensitivity() {
 
 //= spec/uncertainty.md#calibration-alternatives
 //= type=test
-//# Under the conventional calibration (eq. 4) the measured offset MUST carry the
+//# Under the conventional calibration (equation 4) the measured offset MUST carry the
 //# Abbe terms (z ε_y, -z ε_x) of the estimated camera CS orientation error; under the
-//# direct calibration (eq. 5) it MUST NOT.
+//# direct calibration (equation 5) it MUST NOT.
 #[test]
 fn abbe_contribution_is_zero_under_eq5_and_z_eps_under_eq4() {
     for mode in [MeasurementMode::NonIterative, MeasurementMode::Iterative] {
@@ -113,7 +113,7 @@ fn abbe_contribution_is_zero_under_eq5_and_z_eps_under_eq4() {
 //= spec/uncertainty.md#measurement
 //= type=test
 //# In non-iterative mode the hole position MUST be the single measured offset taken to
-//# the drill TCP with the estimated eq. (8); in iterative mode the model MUST run the
+//# the drill TCP with the estimated equation (8); in iterative mode the model MUST run the
 //# servo loop n times and take the robot's commanded displacement as the result.
 #[test]
 fn iteration_removes_the_scale_error_on_the_initial_offset() {
@@ -144,8 +144,8 @@ fn iteration_removes_the_scale_error_on_the_initial_offset() {
 
 //= spec/uncertainty.md#drilled-hole-error
 //= type=test
-//# The drilled-hole error MUST be the estimated eq. (8) applied to the measured offset
-//# minus the true eq. (8) applied to the true offset, plus the board's manufacturing
+//# The drilled-hole error MUST be the estimated equation (8) applied to the measured offset
+//# minus the true equation (8) applied to the true offset, plus the board's manufacturing
 //# errors, the runout and the robot's repeatability and shift errors.
 #[test]
 fn zero_errors_give_zero_hole_error_and_direct_terms_add() {

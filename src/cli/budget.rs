@@ -55,6 +55,11 @@ pub struct BudgetArgs {
     /// Worker threads (default: all cores; does not change results).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Instead of the budget: the image-level Monte Carlo of the detector, FRAMES simulated
+    /// images per category (exposure, noise, tilt, burrs, dust), printing the centre noise and
+    /// bias and budget-file lines for the detector inputs.
+    #[arg(long, value_name = "FRAMES", conflicts_with_all = ["shard", "merge", "report", "adaptive"])]
+    pub detector_study: Option<usize>,
 }
 
 fn parse_shard_arg(s: &str) -> Result<(u64, u64), CliError> {
@@ -113,6 +118,39 @@ pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
             return Err(CliError::usage("--threads must be at least 1"));
         }
         mc = mc.with_threads(t);
+    }
+    if let Some(frames) = args.detector_study {
+        use drillvision::uncertainty::detector_study::{budget_suggestion, detector_study};
+        let stats = detector_study(
+            &drillvision::sim::Category::ALL,
+            frames,
+            drillvision::detect::Method::SaliencySnakeSubpixel,
+            args.seed,
+            mc.threads,
+        )?;
+        match args.format {
+            Format::Json => println!(
+                "{}",
+                serde_json::to_string_pretty(&stats).map_err(CliError::failed)?
+            ),
+            Format::Text => {
+                println!(
+                    "detector centre error (detected - true), saliency-snake-subpixel, seed {}:",
+                    args.seed
+                );
+                for c in &stats {
+                    println!(
+                        "{:<13} frames {:>4} failures {:>3}  mean ({:+.4}, {:+.4}) px  sd ({:.4}, {:.4}) px  max |e| {:.3} px",
+                        c.category, c.frames, c.failures, c.mean_px[0], c.mean_px[1], c.sd_px[0], c.sd_px[1], c.max_abs_px
+                    );
+                }
+                println!(
+                    "\n# budget-file lines for the detector inputs:\n{}",
+                    budget_suggestion(&stats)
+                );
+            }
+        }
+        return Ok(ExitCode::SUCCESS);
     }
     let trials = args.trials.unwrap_or(1_000_000);
     if trials < 10_000 && args.merge.is_empty() {

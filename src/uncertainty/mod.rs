@@ -16,6 +16,7 @@
 //! Requirements: `spec/montecarlo.md` (engine) and `spec/uncertainty.md` (vision model).
 
 pub mod bivariate;
+pub mod detector_study;
 pub mod distributions;
 pub mod gum;
 pub mod montecarlo;

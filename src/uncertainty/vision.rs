@@ -219,9 +219,11 @@ impl VisionModel {
         self.cfg.board_pitch_mm / self.cfg.scale_mm_per_px
     }
 
-    /// The measured offset (camera TCP frame, mm) of a hole whose true offset is `d`.
+    /// The measurement of this trial as an affine map of the true offset: the measured offset
+    /// (camera TCP frame, mm) of a hole whose true offset is `d` is `gain ⊙ d + offset`
+    /// (computed once per trial; the servo loop applies it n times).
     #[inline]
-    fn measure(&self, x: &[f64], d: [f64; 2]) -> [f64; 2] {
+    fn measurement(&self, x: &[f64]) -> Measurement {
         use idx::*;
         let c = &self.cfg;
         let k = c.scale_mm_per_px;
@@ -229,29 +231,31 @@ impl VisionModel {
         let du = self.pitch_px();
         // Depth of the detected feature relative to the camera TCP plane.
         let delta = x[FOCUS_Z] + x[OBJECT_DISTANCE] + x[RELIEF];
-        // Apparent offset: eq. (1) with the lever z replaced by the residual depth Δ (eq. 2
-        // holds exactly only for Δ = 0); eq. (4) adds z ε of the hand-eye calibration.
-        let mut app = [d[0] - delta * x[ROBOT_EPS_Y], d[1] + delta * x[ROBOT_EPS_X]];
+        // Apparent offset d + a: eq. (1) with the lever z replaced by the residual depth Δ
+        // (eq. 2 holds exactly only for Δ = 0); eq. (4) adds z ε of the hand-eye calibration.
+        let mut a = [-delta * x[ROBOT_EPS_Y], delta * x[ROBOT_EPS_X]];
         if c.calibration == CalibrationMethod::Conventional {
             //= spec/uncertainty.md#calibration-alternatives
-            //# Under the conventional calibration (eq. 4) the measured offset MUST carry the
+            //# Under the conventional calibration (equation 4) the measured offset MUST carry the
             //# Abbe terms (z ε_y, -z ε_x) of the estimated camera CS orientation error; under the
-            //# direct calibration (eq. 5) it MUST NOT.
-            app[0] += z * x[HANDEYE_EPS_Y];
-            app[1] -= z * x[HANDEYE_EPS_X];
+            //# direct calibration (equation 5) it MUST NOT.
+            a[0] += z * x[HANDEYE_EPS_Y];
+            a[1] -= z * x[HANDEYE_EPS_X];
         }
         // Tilt: foreshortening (cos θ) and the ellipse-centre eccentricity -(R²/z) sin θ cos θ.
         let (sy, cy) = x[TILT_Y].sin_cos();
         let (sx, cx) = x[TILT_X].sin_cos();
         let r2z = c.hole_radius_mm * c.hole_radius_mm / z;
-        let img = [app[0] * cy - r2z * sy * cy, app[1] * cx + r2z * sx * cx];
         // Scale: calibrated k̂ over the true scale at the feature's depth (eq. 3: k ∝ z).
         let kx_rel = (1.0 + x[BOARD_PITCH_REL] - x[CAL_SPAN_U] / du) / (1.0 + delta / z);
         let ky_rel = (1.0 + x[BOARD_PITCH_REL] - x[CAL_SPAN_V] / du) / (1.0 + delta / z);
-        [
-            kx_rel * (img[0] + k * (x[DET_NOISE_U] + x[DET_BIAS_U])),
-            ky_rel * (img[1] + k * (x[DET_NOISE_V] + x[DET_BIAS_V])),
-        ]
+        Measurement {
+            gain: [kx_rel * cy, ky_rel * cx],
+            offset: [
+                kx_rel * (a[0] * cy - r2z * sy * cy + k * (x[DET_NOISE_U] + x[DET_BIAS_U])),
+                ky_rel * (a[1] * cx + r2z * sx * cx + k * (x[DET_NOISE_V] + x[DET_BIAS_V])),
+            ],
+        }
     }
 
     /// The estimated hand-eye transform (eq. 8 with the parameters of eqs. 9-11 as estimated).
@@ -267,6 +271,23 @@ impl VisionModel {
         let x0 = sx * (c.array_centre_mm[0] + k * x[CAL_CENTRE_U]);
         let y0 = sy * (c.array_centre_mm[1] + k * x[CAL_CENTRE_V]);
         eq8(c, c.alpha_rad + x[CAL_ALPHA], [x0, y0], c.mandril_offset_mm)
+    }
+}
+
+/// One trial's measurement: measured offset = gain ⊙ true offset + offset.
+#[derive(Copy, Clone, Debug)]
+struct Measurement {
+    gain: [f64; 2],
+    offset: [f64; 2],
+}
+
+impl Measurement {
+    #[inline]
+    fn apply(&self, d: [f64; 2]) -> [f64; 2] {
+        [
+            self.gain[0] * d[0] + self.offset[0],
+            self.gain[1] * d[1] + self.offset[1],
+        ]
     }
 }
 
@@ -305,12 +326,13 @@ impl Model for VisionModel {
         let c = &self.cfg;
         let d0 = c.hole_offset_mm;
         let (ah, th) = self.estimated_eq8(x);
+        let meas = self.measurement(x);
         //= spec/uncertainty.md#measurement
         //# In non-iterative mode the hole position MUST be the single measured offset taken to
-        //# the drill TCP with the estimated eq. (8); in iterative mode the model MUST run the
+        //# the drill TCP with the estimated equation (8); in iterative mode the model MUST run the
         //# servo loop n times and take the robot's commanded displacement as the result.
         let q = match c.mode {
-            MeasurementMode::NonIterative => self.measure(x, d0),
+            MeasurementMode::NonIterative => meas.apply(d0),
             MeasurementMode::Iterative => {
                 // The robot moves along its estimated camera-TCP axes, rotated by δα from the
                 // image axes; the commanded moves are the measured offsets; the actual moves
@@ -320,7 +342,7 @@ impl Model for VisionModel {
                 let mut d = d0;
                 let mut sum = [0.0, 0.0];
                 for _ in 0..c.iterations {
-                    let p = self.measure(x, d);
+                    let p = meas.apply(d);
                     sum[0] += p[0];
                     sum[1] += p[1];
                     // A rotation by δα of the commanded move, seen in the true TCP frame (the
@@ -332,8 +354,8 @@ impl Model for VisionModel {
             }
         };
         //= spec/uncertainty.md#drilled-hole-error
-        //# The drilled-hole error MUST be the estimated eq. (8) applied to the measured offset
-        //# minus the true eq. (8) applied to the true offset, plus the board's manufacturing
+        //# The drilled-hole error MUST be the estimated equation (8) applied to the measured offset
+        //# minus the true equation (8) applied to the true offset, plus the board's manufacturing
         //# errors, the runout and the robot's repeatability and shift errors.
         let est = apply(&ah, &th, q);
         let tru = apply(&self.a0, &self.t0, d0);
