@@ -4,6 +4,11 @@
 
 use crate::image::GreyImage;
 
+#[cfg(feature = "aravis")]
+pub mod aravis;
+#[cfg(feature = "aravis")]
+pub mod fake_gv;
+
 /// One frame delivered by a camera: a complete, checked image and where it came from.
 ///
 /// A `Frame` is only ever built from a buffer whose status the driver reported as complete
