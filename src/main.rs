@@ -25,6 +25,13 @@ enum Command {
     VerifyAxis(cli::verify_axis::VerifyAxisArgs),
     /// GUM budget and Monte Carlo (JCGM 101/102) of an uncertainty budget file.
     Budget(cli::budget::BudgetArgs),
+    /// List the GenICam cameras (feature `aravis`).
+    Cameras(cli::cameras::CamerasArgs),
+    /// Grab frames from a camera into PNG files (feature `aravis`).
+    Capture(cli::capture::CaptureArgs),
+    /// Live verification: detect the hole in every frame and print its deviation from the
+    /// camera TCP (feature `aravis`).
+    Live(cli::live::LiveArgs),
 }
 
 /// Runs one subcommand. Each arm delegates to its module's `run`.
@@ -34,6 +41,9 @@ fn run(command: Command) -> Result<ExitCode, cli::CliError> {
         Command::Table1(args) => cli::table1::run(args),
         Command::VerifyAxis(args) => cli::verify_axis::run(args),
         Command::Budget(args) => cli::budget::run(args),
+        Command::Cameras(args) => cli::cameras::run(args),
+        Command::Capture(args) => cli::capture::run(args),
+        Command::Live(args) => cli::live::run(args),
     }
 }
 

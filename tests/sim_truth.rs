@@ -204,7 +204,7 @@ fn shot_noise_has_the_configured_size() {
 
 //= spec/sim.md#board
 //= type=test
-//# The board truth MUST give, for holes 1..9, the exact image centres of eq. (7) under
+//# The board truth MUST give, for holes 1..9, the exact image centres of equation (7) under
 //# weak perspective: `u = (W-1)/2 + (x0 + cos(alpha) X - sin(alpha) Y) / k_x` and
 //# `v = (H-1)/2 + (y0 + sin(alpha) X + cos(alpha) Y) / k_y`.
 #[test]

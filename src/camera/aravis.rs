@@ -121,6 +121,8 @@ pub struct CameraSettings {
     /// Disable the GigE Vision packet socket (raw socket) receiver. `None`: disabled on
     /// loopback addresses (where it does not work), enabled otherwise.
     pub disable_packet_socket: Option<bool>,
+    /// Ask a GigE Vision camera to resend lost stream packets (default true).
+    pub packet_resend: bool,
 }
 
 impl Default for CameraSettings {
@@ -135,6 +137,7 @@ impl Default for CameraSettings {
             buffer_count: 8,
             frame_timeout_ms: 2000,
             disable_packet_socket: None,
+            packet_resend: true,
         }
     }
 }
@@ -407,7 +410,9 @@ impl AravisCamera {
                 CameraError::UnsupportedPixelFormat(format!("{pf} (camera refused it: {e})"))
             })?;
         }
-        let format = camera.pixel_format().map_err(driver("reading PixelFormat"))?;
+        let format = camera
+            .pixel_format()
+            .map_err(driver("reading PixelFormat"))?;
         //= spec/capture.md#frames
         //# A pixel format that the library does not convert MUST be refused with
         //# `UnsupportedPixelFormat` when the camera is opened.
@@ -465,9 +470,17 @@ impl AravisCamera {
         let (_, _, w, h) = cam.camera.region().map_err(driver("reading the region"))?;
         cam.width = w.max(0) as usize;
         cam.height = h.max(0) as usize;
-        cam.payload = cam.camera.payload().map_err(driver("reading the payload"))? as usize;
+        cam.payload = cam
+            .camera
+            .payload()
+            .map_err(driver("reading the payload"))? as usize;
         if let Ok(gvs) = (*cam.stream).clone().downcast::<aravis::GvStream>() {
             gvs.set_socket_buffer(aravis::GvStreamSocketBuffer::Auto);
+            gvs.set_packet_resend(if settings.packet_resend {
+                aravis::GvStreamPacketResend::Always
+            } else {
+                aravis::GvStreamPacketResend::Never
+            });
         }
         match settings.mode {
             AcquisitionMode::Continuous => {
@@ -544,6 +557,9 @@ impl AravisCamera {
         //= spec/capture.md#frames
         //# Only a buffer whose status is success and whose payload is an image MUST become a
         //# frame; every other buffer MUST be counted by its status and dropped.
+        //= spec/capture.md#failures
+        //# Lost packets MUST never produce a frame: with packet loss and no resend, every
+        //# frame handed on MUST equal the scene and the incomplete buffers MUST be counted.
         let result = match status {
             BufferStatus::Success if buffer.payload_type() == BufferPayloadType::Image => {
                 let (w, h) = (
@@ -687,7 +703,11 @@ impl Camera for AravisCamera {
     }
 
     fn set_exposure_us(&mut self, exposure_us: f64) -> Result<f64, CameraError> {
-        check_bounds("exposure_us", exposure_us, self.camera.exposure_time_bounds())?;
+        check_bounds(
+            "exposure_us",
+            exposure_us,
+            self.camera.exposure_time_bounds(),
+        )?;
         self.camera
             .set_exposure_time(exposure_us)
             .map_err(driver("setting the exposure"))?;

@@ -86,7 +86,12 @@ impl std::fmt::Debug for SimulatedGvCamera {
     }
 }
 
+// Registers of Aravis's fake camera (its GenICam description arv-fake-camera.xml).
 const ARV_FAKE_CAMERA_REGISTER_EXPOSURE_TIME_US: u32 = 0x120;
+const ARV_FAKE_CAMERA_REGISTER_WIDTH: u32 = 0x100;
+const ARV_FAKE_CAMERA_REGISTER_HEIGHT: u32 = 0x104;
+const ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT: u32 = 0x118;
+const ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH: u32 = 0x11c;
 
 impl SimulatedGvCamera {
     /// Starts the simulator listening on `address` (an IPv4 address such as `127.0.0.2`, or an
@@ -156,6 +161,25 @@ impl SimulatedGvCamera {
         let mut s = self.state().scene.lock().unwrap_or_else(|e| e.into_inner());
         s.1 += 1;
         s.0 = scene;
+        Ok(())
+    }
+
+    /// Sets the simulated sensor to `width` x `height` px and the current region to all of
+    /// it (e.g. 1296 x 966, the paper's Baumer camera). Call before a client opens it.
+    pub fn set_sensor_size(&self, width: u32, height: u32) -> Result<(), CameraError> {
+        if !(1..=16384).contains(&width) || !(1..=16384).contains(&height) {
+            return Err(CameraError::InvalidParameter {
+                name: "sensor_size",
+                value: f64::from(width.min(height)),
+                reason: "width and height must be in 1..=16384".into(),
+            });
+        }
+        if let Some(fake) = &self.fake {
+            fake.write_register(ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, width);
+            fake.write_register(ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT, height);
+            fake.write_register(ARV_FAKE_CAMERA_REGISTER_WIDTH, width);
+            fake.write_register(ARV_FAKE_CAMERA_REGISTER_HEIGHT, height);
+        }
         Ok(())
     }
 
@@ -302,12 +326,15 @@ unsafe extern "C" fn fill_pattern(
             let n = bytes.len().min(payload);
             // SAFETY: `dst` points to at least `payload` writable bytes (checked by the
             // simulator before the callback).
-            unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), dst as *mut u8, n) };
+            unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), dst, n) };
             state.filled.fetch_add(1, Ordering::SeqCst);
         }
     });
 }
 
+//= spec/capture.md#simulator
+//# A frame grabbed from the simulated camera MUST equal, pixel for pixel, the simulator's
+//# rendering of the scene for the camera's region, pixel format, exposure and gain.
 /// Renders the scene for one frame key as the bytes of that pixel format.
 fn render_bytes(scene: &FakeScene, key: Key) -> Result<Option<Vec<u8>>, String> {
     let depth = if key.format == aravis_sys::ARV_PIXEL_FORMAT_MONO_16 {

@@ -1,7 +1,10 @@
 //! Subcommands of the `drillvision` program, one module each.
 
 pub mod budget;
+pub mod cameras;
+pub mod capture;
 pub mod detect;
+pub mod live;
 pub mod table1;
 pub mod verify_axis;
 
@@ -46,4 +49,13 @@ impl<E: std::error::Error> From<E> for CliError {
     fn from(e: E) -> Self {
         CliError::failed(e)
     }
+}
+
+/// The error of a capture command in a build without the `aravis` feature.
+#[cfg(not(feature = "aravis"))]
+pub fn no_aravis() -> CliError {
+    CliError::usage(
+        "this drillvision was built without camera support; rebuild with \
+         `cargo build --release --features aravis` (needs libaravis-dev and libusb-1.0-0-dev)",
+    )
 }

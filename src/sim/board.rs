@@ -116,7 +116,7 @@ impl BoardSpec {
     }
 
     //= spec/sim.md#board
-    //# The board truth MUST give, for holes 1..9, the exact image centres of eq. (7) under
+    //# The board truth MUST give, for holes 1..9, the exact image centres of equation (7) under
     //# weak perspective: `u = (W-1)/2 + (x0 + cos(alpha) X - sin(alpha) Y) / k_x` and
     //# `v = (H-1)/2 + (y0 + sin(alpha) X + cos(alpha) Y) / k_y`.
     /// `T_t_i` of eq. (7): the board frame I in the camera-TCP frame T.
