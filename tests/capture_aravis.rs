@@ -368,8 +368,10 @@ fn software_trigger_delivers_one_frame_per_trigger() {
     let mut cam = AravisCamera::open(ADDRESS, &set).unwrap();
     let want = expected(&s, BitDepth::Eight, 10_000.0, 0.0);
     let ids: Vec<u64> = (0..3)
-        .map(|_| {
-            let f = cam.grab().unwrap();
+        .map(|k| {
+            let f = cam
+                .grab()
+                .unwrap_or_else(|e| panic!("triggered frame {k}: {e}"));
             assert_eq!(f.image, want);
             f.frame_id
         })

@@ -157,6 +157,10 @@ pub struct CaptureStats {
     pub other_failures: u64,
     /// Waits for a frame that ended with no buffer at all.
     pub empty_waits: u64,
+    /// Software-trigger mode: complete frames of earlier triggers discarded before a trigger.
+    pub stale_frames: u64,
+    /// Software-trigger mode: triggers sent again after half the timeout without a frame.
+    pub retriggers: u64,
 }
 
 impl CaptureStats {
@@ -532,6 +536,13 @@ impl AravisCamera {
             .unwrap_or_else(|_| format!("0x{:08x}", self.format.raw()))
     }
 
+    fn trigger(&mut self) -> Result<(), CameraError> {
+        self.camera.software_trigger().map_err(|e| {
+            self.control_lost.store(true, Ordering::SeqCst);
+            CameraError::Disconnected(format!("{}: software trigger failed: {e}", self.name))
+        })
+    }
+
     /// Stops acquisition and releases the stream; bounded by the GenICam control timeouts.
     pub fn stop(mut self) -> Result<(), CameraError> {
         self.stop_inner()
@@ -655,24 +666,41 @@ impl Camera for AravisCamera {
             )));
         }
         let before = self.stats;
-        if self.settings.mode == AcquisitionMode::SoftwareTrigger {
-            if let Err(e) = self.camera.software_trigger() {
-                self.control_lost.store(true, Ordering::SeqCst);
-                return Err(CameraError::Disconnected(format!("{}: {e}", self.name)));
+        let triggered = self.settings.mode == AcquisitionMode::SoftwareTrigger;
+        if triggered {
+            // Frames of earlier triggers that arrived late are not the answer to this one.
+            while let Some(stale) = self.stream.try_pop_buffer() {
+                self.stats.stale_frames += 1;
+                self.stream.push_buffer(stale);
             }
+            self.trigger()?;
         }
         let timeout = Duration::from_millis(self.settings.frame_timeout_ms);
         let start = Instant::now();
+        let mut retriggered = false;
         loop {
             let left = timeout.saturating_sub(start.elapsed());
             if left.is_zero() {
                 break;
             }
-            match self.stream.timeout_pop_buffer(left.as_micros() as u64) {
+            // A trigger can be lost (e.g. right after acquisition starts): trigger once more
+            // when half of the timeout has passed without a frame.
+            let wait = if triggered && !retriggered {
+                left.saturating_sub(timeout / 2)
+                    .max(Duration::from_millis(1))
+            } else {
+                left
+            };
+            match self.stream.timeout_pop_buffer(wait.as_micros() as u64) {
                 Some(buffer) => {
                     if let Some(r) = self.take(buffer) {
                         return r;
                     }
+                }
+                None if triggered && !retriggered => {
+                    retriggered = true;
+                    self.stats.retriggers += 1;
+                    self.trigger()?;
                 }
                 None => {
                     self.stats.empty_waits += 1;
