@@ -326,3 +326,32 @@ fn calibration_file_round_trips_and_records_its_origin() {
     let err = Calibration::load(&path).unwrap_err().to_string();
     assert!(err.contains("calibration.json"), "{err}");
 }
+
+#[test]
+fn least_squares_agrees_with_the_equation_modules_fit() {
+    use drillvision::equations::{board_fit::fit_board, BoardHoleCentres, BoardPitch};
+    let b = Board::paper();
+    let t = truth(0.035);
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let noise = Normal::new(0.0, 0.2).unwrap();
+    let uv = b.holes.map(|q| {
+        let p = t.project(q);
+        PixelPoint::new(p.u + noise.sample(&mut rng), p.v + noise.sample(&mut rng))
+    });
+    let mine = least_squares(&uv, &b.holes).unwrap();
+    let theirs = fit_board(&BoardHoleCentres::new(uv).unwrap(), &BoardPitch::PAPER).unwrap();
+    let p = theirs.parameters;
+    assert!((mine.params.kx.value() / p.kx.value() - 1.0).abs() < 1e-9);
+    assert!((mine.params.ky.value() / p.ky.value() - 1.0).abs() < 1e-9);
+    assert!((mine.params.alpha.value() - p.alpha.value()).abs() < 1e-9);
+    assert!((mine.params.x0.value() - p.x0.value()).abs() < 1e-9);
+    assert!((mine.params.y0.value() - p.y0.value()).abs() < 1e-9);
+    for r in 0..5 {
+        for c in 0..5 {
+            let (a, b) = (mine.covariance[r][c], theirs.covariance[r][c]);
+            // relative to the scale of the entry, sqrt(var_r var_c)
+            let scale = (mine.covariance[r][r] * mine.covariance[c][c]).sqrt();
+            assert!((a - b).abs() <= 1e-6 * scale, "cov[{r}][{c}] {a} vs {b}");
+        }
+    }
+}

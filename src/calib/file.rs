@@ -328,58 +328,42 @@ impl Calibration {
     }
 }
 
-/// The paper's closed forms, eqs. (9)-(13), from centres relative to the image centre.
+/// The paper's closed forms, eqs. (9)-(13), from centres relative to the image centre, computed
+/// by the equation modules ([`crate::equations::paper_calibration`]). As printed, eq. (12) uses
+/// the nominal pitch (as-built coordinates are used by the least-squares method).
 //= spec/calibration.md#parameters
 //# The paper method MUST compute x0, y0 by eq. (9), alpha by eqs. (10)-(11) from holes 5 and 6,
 //# and k_x, k_y as the means of the six adjacent-pair ratios of eqs. (12)-(13).
 fn paper_parameters(rel: &[PixelPoint; 9], board: &Board) -> Result<CameraParameters, CalibError> {
-    // eqs. (12)-(13): six horizontal and six vertical adjacent pairs.
-    let mut kx = 0.0;
-    let mut ky = 0.0;
-    for r in 0..3 {
-        for c in 0..2 {
-            let (a, b) = (r * 3 + c, r * 3 + c + 1);
-            kx += (board.holes[b].x - board.holes[a].x) / (rel[b].u - rel[a].u);
-        }
-    }
-    for c in 0..3 {
-        for r in 0..2 {
-            let (a, b) = (r * 3 + c, (r + 1) * 3 + c);
-            ky += (board.holes[b].y - board.holes[a].y) / (rel[b].v - rel[a].v);
-        }
-    }
-    let (kx, ky) = (kx / 6.0, ky / 6.0);
-    // eqs. (9)-(11)
-    let x0 = kx * rel[4].u;
-    let y0 = ky * rel[4].v;
-    let alpha = (ky * (rel[5].v - rel[4].v)).atan2(kx * (rel[5].u - rel[4].u));
-    if !(kx.is_finite() && ky.is_finite() && kx > 0.0 && ky > 0.0 && alpha.is_finite()) {
-        return Err(CalibError::Degenerate {
-            reason: format!("eqs. (12)-(13) gave k_x = {kx}, k_y = {ky}"),
-        });
-    }
+    use crate::equations::{paper_calibration, BoardHoleCentres, BoardPitch};
+    let degenerate = |e: crate::equations::EquationError| CalibError::Degenerate {
+        reason: format!("eqs. (9)-(13): {e}"),
+    };
+    let centres = BoardHoleCentres::new(*rel).map_err(degenerate)?;
+    let pitch = BoardPitch::new(board.pitch_x, board.pitch_y).map_err(degenerate)?;
+    let p = paper_calibration(&centres, &pitch)
+        .map_err(degenerate)?
+        .parameters;
     Ok(CameraParameters {
-        kx: MmPerPixel(kx),
-        ky: MmPerPixel(ky),
-        alpha: Radians(alpha),
-        x0: Millimetres(x0),
-        y0: Millimetres(y0),
+        kx: p.kx,
+        ky: p.ky,
+        alpha: p.alpha,
+        x0: p.x0,
+        y0: p.y0,
     })
 }
 
 /// `T_D_T` of eq. (8) = eq. (6) * eq. (7)^-1, 4x4 row-major.
 pub fn hand_eye_matrix(p: &CameraParameters, l: Millimetres) -> [[f64; 4]; 4] {
-    let (s, c) = p.alpha.value().sin_cos();
-    let (x0, y0, l) = (p.x0.value(), p.y0.value(), l.value());
     //= spec/calibration.md#hand-eye
     //# The hand-eye matrix MUST be T_D_T of eq. (8), the pose of the camera TCP in the drill
     //# TCP frame, equal to eq. (6) times the inverse of eq. (7).
-    [
-        [c, s, 0.0, -(x0 * c + y0 * s)],
-        [-s, c, 0.0, -l - (y0 * c - x0 * s)],
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0],
-    ]
+    crate::equations::eq08_hand_eye::hand_eye_matrix(
+        p.alpha,
+        PlanePoint::new(p.x0.value(), p.y0.value()),
+        l,
+    )
+    .rows
 }
 
 /// Now, UTC, as `YYYY-MM-DDTHH:MM:SSZ`.
