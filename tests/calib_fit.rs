@@ -178,7 +178,7 @@ fn least_squares_is_a_minimum_of_the_pixel_residuals() {
 //= spec/calibration.md#grid-ordering
 //= type=test
 //# Fewer than nine centres MUST be reported as missing holes, naming the empty grid
-//# positions (hole numbers 1..9) when the grid spans three rows and three columns.
+//# positions (hole numbers 1..9) when the grid can be placed unambiguously.
 #[test]
 fn missing_hole_error_names_the_hole() {
     let b = Board::paper();

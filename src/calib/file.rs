@@ -145,7 +145,7 @@ impl Calibration {
                 "image size {width}x{height} is too small"
             )));
         }
-        let ordered = grid::order_grid(centres)?;
+        let ordered = grid::order_grid_in(centres, Some((width, height)))?;
         let c = PixelPoint::image_centre(width, height);
         //= spec/calibration.md#parameters
         //# Hole centres MUST be taken relative to the image centre ((W-1)/2, (H-1)/2) before

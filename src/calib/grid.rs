@@ -28,6 +28,16 @@ const MAX_NODE_OFFSET: f64 = 0.3;
 /// node, naming their positions), [`CalibError::OffGrid`] (a centre between nodes), and
 /// [`CalibError::GridNotFound`] when no lattice can be recognised at all.
 pub fn order_grid(points: &[PixelPoint]) -> Result<[PixelPoint; 9], CalibError> {
+    order_grid_in(points, None)
+}
+
+/// As [`order_grid`], for centres of an image of `frame = (width, height)` pixels: when rows or
+/// columns are missing, the grid is placed so that the missing holes are the ones outside the
+/// image, and they are named.
+pub fn order_grid_in(
+    points: &[PixelPoint],
+    frame: Option<(usize, usize)>,
+) -> Result<[PixelPoint; 9], CalibError> {
     if let Some(p) = points.iter().find(|p| !p.is_finite()) {
         return Err(CalibError::GridNotFound {
             reason: format!("a detected centre is not finite: ({}, {})", p.u, p.v),
@@ -77,24 +87,42 @@ pub fn order_grid(points: &[PixelPoint]) -> Result<[PixelPoint; 9], CalibError> 
         }
         nodes.push((ia as i64, ib as i64, p));
     }
-    // Choose the 3x3 window holding the most centres.
+    // Choose the 3x3 window holding the most centres; among those, the one whose empty nodes
+    // fall outside the image (a hole cut by the border is not detected). A tie leaves the
+    // missing holes unnamed.
     let amin = nodes.iter().map(|n| n.0).min().unwrap_or(0);
     let amax = nodes.iter().map(|n| n.0).max().unwrap_or(0);
     let bmin = nodes.iter().map(|n| n.1).min().unwrap_or(0);
     let bmax = nodes.iter().map(|n| n.1).max().unwrap_or(0);
-    let mut best = (amin, bmin, 0usize);
+    let inside = |a: i64, b: i64| -> bool {
+        let Some((w, h)) = frame else { return true };
+        // wholly inside: the board's hole radius is 5/14 of the pitch; 0.36 steps of margin
+        let m = 0.36 * eu.u.hypot(eu.v).max(ev.u.hypot(ev.v));
+        let u = reference.u + a as f64 * eu.u + b as f64 * ev.u;
+        let v = reference.v + a as f64 * eu.v + b as f64 * ev.v;
+        u >= m && v >= m && u <= w as f64 - 1.0 - m && v <= h as f64 - 1.0 - m
+    };
+    let mut best = (amin, bmin, 0usize, usize::MAX);
+    let mut tied = false;
     for a0 in (amax - 2).min(amin)..=amin.max(amax - 2) {
         for b0 in (bmax - 2).min(bmin)..=bmin.max(bmax - 2) {
             let count = nodes
                 .iter()
                 .filter(|n| (a0..a0 + 3).contains(&n.0) && (b0..b0 + 3).contains(&n.1))
                 .count();
-            if count > best.2 {
-                best = (a0, b0, count);
+            let empty_inside = (a0..a0 + 3)
+                .flat_map(|a| (b0..b0 + 3).map(move |b| (a, b)))
+                .filter(|&(a, b)| !nodes.iter().any(|n| n.0 == a && n.1 == b) && inside(a, b))
+                .count();
+            if count > best.2 || (count == best.2 && empty_inside < best.3) {
+                best = (a0, b0, count, empty_inside);
+                tied = false;
+            } else if count == best.2 && empty_inside == best.3 {
+                tied = true;
             }
         }
     }
-    let (a0, b0, _) = best;
+    let (a0, b0, _, _) = best;
     let mut cells: [Vec<PixelPoint>; 9] = Default::default();
     let mut outside = Vec::new();
     for &(a, b, p) in &nodes {
@@ -122,12 +150,11 @@ pub fn order_grid(points: &[PixelPoint]) -> Result<[PixelPoint; 9], CalibError> 
         .collect();
     //= spec/calibration.md#grid-ordering
     //# Fewer than nine centres MUST be reported as missing holes, naming the empty grid
-    //# positions (hole numbers 1..9) when the grid spans three rows and three columns.
+    //# positions (hole numbers 1..9) when the grid can be placed unambiguously.
     if !missing.is_empty() {
-        let spans = amax - amin == 2 && bmax - bmin == 2;
         return Err(CalibError::MissingHoles {
             found: points.len(),
-            missing: if spans { missing } else { vec![] },
+            missing: if tied { vec![] } else { missing },
         });
     }
     Ok(std::array::from_fn(|i| cells[i][0]))

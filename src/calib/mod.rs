@@ -13,11 +13,13 @@ pub mod board;
 pub mod file;
 pub mod fit;
 pub mod grid;
+pub mod image;
 
 pub use board::Board;
 pub use file::{Calibration, HoleResidual, ImageIdentity, Method};
 pub use fit::{least_squares, CameraParameters, LeastSquaresFit};
-pub use grid::order_grid;
+pub use grid::{order_grid, order_grid_in};
+pub use image::{calibrate_image, detect_board_holes, image_identity, ImageCalibrationConfig};
 
 /// What went wrong in calibration (board file, hole grid, estimate, calibration file).
 #[derive(Debug, thiserror::Error)]
