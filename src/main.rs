@@ -19,6 +19,8 @@ struct Cli {
 enum Command {
     /// Detect the reference hole in images (paper Section 3).
     Detect(cli::detect::DetectArgs),
+    /// The paper's experiment (Section 5, Table 1) end to end on the simulated cell.
+    Experiment(cli::experiment::ExperimentArgs),
     /// Re-compute the paper's Table 1 (target-to-drill-axis distances) from data/table1.csv.
     Table1(cli::table1::Table1Args),
     /// Fit the drill axis to laser-tracker points and give the target's distance to it.
@@ -38,6 +40,7 @@ enum Command {
 fn run(command: Command) -> Result<ExitCode, cli::CliError> {
     match command {
         Command::Detect(args) => cli::detect::run(args),
+        Command::Experiment(args) => cli::experiment::run_cli(args),
         Command::Table1(args) => cli::table1::run(args),
         Command::VerifyAxis(args) => cli::verify_axis::run(args),
         Command::Budget(args) => cli::budget::run(args),

@@ -4,6 +4,7 @@ pub mod budget;
 pub mod cameras;
 pub mod capture;
 pub mod detect;
+pub mod experiment;
 pub mod live;
 pub mod table1;
 pub mod verify_axis;

@@ -3,6 +3,7 @@
 //! positions.
 
 pub mod compensate;
+pub mod experiment;
 pub mod records;
 pub mod servo;
 

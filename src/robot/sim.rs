@@ -130,6 +130,7 @@ struct State {
     commanded: Pose,
     actual: Pose,
     moves: usize,
+    target: Option<usize>,
 }
 
 /// The simulated robot; clones share one robot (the simulated camera keeps a clone to see the
@@ -155,10 +156,12 @@ impl SimRobot {
                 commanded: start,
                 actual: start,
                 moves: 0,
+                target: None,
             })),
         };
         {
             let mut s = robot.state.borrow_mut();
+            s.target = nearest_target(&s.config, &start);
             let e = target_error(&mut s, &start);
             s.actual = start * e.transform();
         }
@@ -179,6 +182,19 @@ impl SimRobot {
     pub fn set_motion_scale(&self, scale: f64) {
         self.state.borrow_mut().config.motion_scale = scale;
     }
+}
+
+/// Index of the configured target nearest to `pose` within the target radius.
+fn nearest_target(config: &SimRobotConfig, pose: &Pose) -> Option<usize> {
+    let p = pose.translation.vector;
+    config
+        .targets
+        .iter()
+        .enumerate()
+        .map(|(i, t)| (i, (Vector3::from(t.centre) - p).norm()))
+        .filter(|(_, d)| *d <= config.target_radius_mm)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
 }
 
 fn target_error(s: &mut State, pose: &Pose) -> PoseError {
@@ -226,6 +242,7 @@ impl Robot for SimRobot {
             });
         }
         let rep = normal(s.config.repeatability_mm);
+        let target_index = nearest_target(&s.config, target);
         let new_actual = if dist <= s.config.target_radius_mm {
             let scale = s.config.motion_scale;
             let sm = normal(s.config.small_move_fraction * dist);
@@ -241,6 +258,7 @@ impl Robot for SimRobot {
             );
             s.actual * scaled
         } else {
+            s.target = target_index;
             let e = target_error(&mut s, target);
             let rng = &mut s.rng;
             let noise = Translation3::new(rep.sample(rng), rep.sample(rng), rep.sample(rng));
