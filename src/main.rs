@@ -19,6 +19,12 @@ struct Cli {
 enum Command {
     /// Detect the reference hole in images (paper Section 3).
     Detect(cli::detect::DetectArgs),
+    /// Calibrate the camera and the hand-eye from one board image (paper Section 4).
+    Calibrate(cli::calibrate::CalibrateArgs),
+    /// Measure the reference hole in one image with a calibration (paper Section 2.2).
+    Measure(cli::measure::MeasureArgs),
+    /// Correct nominal drilling positions from measured reference holes.
+    Compensate(cli::compensate::CompensateArgs),
     /// The paper's experiment (Section 5, Table 1) end to end on the simulated cell.
     Experiment(cli::experiment::ExperimentArgs),
     /// Re-compute the paper's Table 1 (target-to-drill-axis distances) from data/table1.csv.
@@ -40,6 +46,9 @@ enum Command {
 fn run(command: Command) -> Result<ExitCode, cli::CliError> {
     match command {
         Command::Detect(args) => cli::detect::run(args),
+        Command::Calibrate(args) => cli::calibrate::run(args),
+        Command::Measure(args) => cli::measure::run(args),
+        Command::Compensate(args) => cli::compensate::run(args),
         Command::Experiment(args) => cli::experiment::run_cli(args),
         Command::Table1(args) => cli::table1::run(args),
         Command::VerifyAxis(args) => cli::verify_axis::run(args),

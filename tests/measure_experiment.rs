@@ -9,9 +9,15 @@ fn experiment_reproduces_table1_and_shows_the_abbe_error_of_the_conventional_cal
     let (report, cal, _, records) = run(&ExperimentConfig::default()).unwrap();
     let c = &report.calibration;
     // Calibration recovers the simulator's parameters (issue 4 targets).
-    assert!(c.kx_rel_error.abs() < 1e-4 && c.ky_rel_error.abs() < 1e-4, "{c:?}");
+    assert!(
+        c.kx_rel_error.abs() < 1e-4 && c.ky_rel_error.abs() < 1e-4,
+        "{c:?}"
+    );
     assert!(c.alpha_error_mrad.abs() < 0.1, "{c:?}");
-    assert!(c.x0_error_um.abs() < 1.0 && c.y0_error_um.abs() < 1.0, "{c:?}");
+    assert!(
+        c.x0_error_um.abs() < 1.0 && c.y0_error_um.abs() < 1.0,
+        "{c:?}"
+    );
     assert_eq!(cal.holes.len(), 9);
     // Iterative measurement converges within 4 images.
     assert!(report.runs.iter().all(|r| r.iterations <= 4));
@@ -28,7 +34,8 @@ fn experiment_reproduces_table1_and_shows_the_abbe_error_of_the_conventional_cal
     assert!(mean("camera-cs", "iterative") > mean("camera-tcp", "iterative") + 0.03);
     // Records: 6 holes x 2 modes for the camera-TCP calibration, and they round-trip.
     assert_eq!(records.records.len(), 12);
-    let back = drillvision::measure::records::Records::from_xml(&records.to_xml().unwrap()).unwrap();
+    let back =
+        drillvision::measure::records::Records::from_xml(&records.to_xml().unwrap()).unwrap();
     assert_eq!(back, records);
 }
 

@@ -1,11 +1,14 @@
 //! Subcommands of the `drillvision` program, one module each.
 
 pub mod budget;
+pub mod calibrate;
 pub mod cameras;
 pub mod capture;
+pub mod compensate;
 pub mod detect;
 pub mod experiment;
 pub mod live;
+pub mod measure;
 pub mod table1;
 pub mod verify_axis;
 

@@ -1,0 +1,169 @@
+//! `drillvision measure`: non-iterative measurement of one reference-hole image (Section 2.2).
+//!
+//! ```text
+//! drillvision measure --calibration FILE IMAGE [--format text|json]
+//!                     [--records FILE --hole-id N --name S --nominal X,Y,Z --pose X,Y,Z,RX,RY,RZ]
+//! ```
+//!
+//! JSON: `{"image", "center_px": [u, v], "rms_px", "deviation_tcp_mm": [x, y],
+//! "hole_drill_mm": [x, y], "calibration"}` and, with `--pose` (the drill TCP pose `T_W_D` when
+//! the image was taken: position in mm, rotation vector in rad), `"hole_world_mm": [x, y, z]`.
+//! With `--records`, the measurement is appended to the XML records file (atomically).
+
+use super::CliError;
+use drillvision::calib::Calibration;
+use drillvision::detect::{self, DetectorConfig};
+use drillvision::image::GreyImage;
+use drillvision::measure::records::{append, Record, Xy, Xyz};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Output format.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// A readable line.
+    Text,
+    /// One JSON object.
+    Json,
+}
+
+/// Arguments of `drillvision measure`.
+#[derive(clap::Args, Debug)]
+pub struct MeasureArgs {
+    /// Calibration file written by `calibrate`.
+    #[arg(long, value_name = "FILE")]
+    pub calibration: PathBuf,
+    /// Image of the reference hole.
+    #[arg(value_name = "IMAGE")]
+    pub image: PathBuf,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "text")]
+    pub format: Format,
+    /// Append the measurement to this XML records file (needs --hole-id, --name, --nominal, --pose).
+    #[arg(long, value_name = "records.xml")]
+    pub records: Option<PathBuf>,
+    /// Hole id for the record.
+    #[arg(long)]
+    pub hole_id: Option<u32>,
+    /// Hole name for the record.
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Nominal hole position, world mm: X,Y,Z.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub nominal: Option<String>,
+    /// Drill TCP pose T_W_D at the image: X,Y,Z (mm),RX,RY,RZ (rotation vector, rad).
+    #[arg(long, value_name = "X,Y,Z,RX,RY,RZ", allow_hyphen_values = true)]
+    pub pose: Option<String>,
+}
+
+fn numbers(what: &str, s: &str, n: usize) -> Result<Vec<f64>, CliError> {
+    let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(v),
+        _ => Err(CliError::usage(format!(
+            "{what} must be {n} finite numbers separated by commas, got {s:?}"
+        ))),
+    }
+}
+
+/// Runs `measure`.
+pub fn run(args: MeasureArgs) -> Result<ExitCode, CliError> {
+    let cal = Calibration::load(&args.calibration)?;
+    let image = GreyImage::load(&args.image)?;
+    if (image.width(), image.height()) != (cal.image_width, cal.image_height) {
+        return Err(CliError::failed(format!(
+            "{} is {}x{} px but the calibration is for {}x{} px",
+            args.image.display(),
+            image.width(),
+            image.height(),
+            cal.image_width,
+            cal.image_height
+        )));
+    }
+    let d = detect::detect(
+        &image,
+        detect::Method::default(),
+        &DetectorConfig::default(),
+    )
+    .map_err(|e| CliError::failed(format!("{}: {e}", args.image.display())))?;
+    let dev = cal.pixel_to_tcp(d.center);
+    let drill = cal.tcp_to_drill(dev);
+    let pose = match &args.pose {
+        Some(p) => {
+            let v = numbers("--pose", p, 6)?;
+            Some(Isometry3::from_parts(
+                Translation3::new(v[0], v[1], v[2]),
+                UnitQuaternion::from_scaled_axis(Vector3::new(v[3], v[4], v[5])),
+            ))
+        }
+        None => None,
+    };
+    let world = pose.map(|t| t * Point3::new(drill.x, drill.y, 0.0));
+    if let Some(path) = &args.records {
+        let (Some(id), Some(name), Some(nominal), Some(w)) = (
+            args.hole_id,
+            args.name.clone(),
+            args.nominal.as_deref(),
+            world,
+        ) else {
+            return Err(CliError::usage(
+                "--records needs --hole-id, --name, --nominal and --pose",
+            ));
+        };
+        let nom = numbers("--nominal", nominal, 3)?;
+        append(
+            path,
+            Record {
+                hole_id: id,
+                name,
+                nominal: Xyz::from_array([nom[0], nom[1], nom[2]]),
+                deviation_tcp: Xy {
+                    x_mm: dev.x,
+                    y_mm: dev.y,
+                },
+                deviation_world: Xyz::from_array([w.x - nom[0], w.y - nom[1], w.z - nom[2]]),
+                method: "non-iterative".into(),
+                iterations: 1,
+                residual_mm: dev.norm().value(),
+                calibration: cal.identity(),
+                timestamp: drillvision::calib::file::utc_now_rfc3339(),
+                software_version: drillvision::SOFTWARE_VERSION.into(),
+            },
+        )?;
+    }
+    match args.format {
+        Format::Json => {
+            let mut o = serde_json::json!({
+                "image": args.image.display().to_string(),
+                "center_px": [d.center.u, d.center.v],
+                "rms_px": d.rms_px.value(),
+                "deviation_tcp_mm": [dev.x, dev.y],
+                "hole_drill_mm": [drill.x, drill.y],
+                "calibration": cal.identity(),
+            });
+            if let Some(w) = world {
+                o["hole_world_mm"] = serde_json::json!([w.x, w.y, w.z]);
+            }
+            println!("{o}");
+        }
+        Format::Text => {
+            println!(
+                "{}: hole at ({:.3}, {:.3}) px (rms {:.3} px); deviation from the camera TCP \
+                 ({:+.4}, {:+.4}) mm; in the drill TCP frame ({:+.4}, {:+.4}) mm",
+                args.image.display(),
+                d.center.u,
+                d.center.v,
+                d.rms_px.value(),
+                dev.x,
+                dev.y,
+                drill.x,
+                drill.y
+            );
+            if let Some(w) = world {
+                println!("  world: ({:.4}, {:.4}, {:.4}) mm", w.x, w.y, w.z);
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

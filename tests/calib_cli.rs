@@ -1,0 +1,184 @@
+//! The `calibrate`, `measure` and `compensate` commands: JSON contracts and errors.
+
+use drillvision::calib::Board;
+use drillvision::camera::Camera;
+use drillvision::robot::{
+    Pose, SimCamera, SimLight, SimRobot, SimRobotConfig, SimScene, TrueCamera,
+};
+use drillvision::sim::ImagingConfig;
+use std::process::Command;
+
+fn exe() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_drillvision"))
+}
+
+fn render(scene: SimScene, cam: TrueCamera, robot_at: Pose) -> drillvision::image::GreyImage {
+    let quiet = SimRobotConfig {
+        delta_sigma_mm: 0.0,
+        eps_sigma_rad: 0.0,
+        repeatability_mm: 0.0,
+        small_move_fraction: 0.0,
+        ..SimRobotConfig::default()
+    };
+    let robot = SimRobot::new(quiet, robot_at).unwrap();
+    let mut c = SimCamera::new(
+        cam,
+        scene,
+        ImagingConfig::default(),
+        Pose::identity(),
+        robot,
+        SimLight::default(),
+        3,
+    );
+    c.grab().unwrap().image
+}
+
+#[test]
+fn calibrate_then_measure_through_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let cam = TrueCamera::paper(60.0, 0.2, 0.1, 0.01, 0.0, 0.0);
+    let board_png = dir.path().join("board.png");
+    render(SimScene::Board(Board::paper()), cam, Pose::identity())
+        .save_png(&board_png)
+        .unwrap();
+    let cal_path = dir.path().join("calibration.json");
+    let out = exe()
+        .args([
+            "calibrate",
+            "--board",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/data/board.toml"),
+        ])
+        .arg(&board_png)
+        .args(["--format", "json", "-o"])
+        .arg(&cal_path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "kx_mm_per_px",
+        "ky_mm_per_px",
+        "x0_mm",
+        "y0_mm",
+        "alpha_rad",
+        "hand_eye",
+        "method",
+        "residual_rms_px",
+        "holes",
+        "covariance",
+        "board",
+        "image",
+        "software_version",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["method"], "least-squares");
+    assert_eq!(v["hand_eye"].as_array().unwrap().len(), 4);
+    assert_eq!(v["holes"].as_array().unwrap().len(), 9);
+    assert!(cal_path.exists());
+
+    // A hole 1.5 mm right and 0.8 mm down of the camera TCP (tool at the origin, Z = world Z).
+    let t_d_t = cam.t_d_t;
+    let hole_t = nalgebra::Point3::new(1.5, 0.8, 0.0);
+    let hole_w = t_d_t * hole_t;
+    let img = render(
+        SimScene::Workpiece(vec![([hole_w.x, hole_w.y, hole_w.z], 5.0)]),
+        cam,
+        Pose::identity(),
+    );
+    let hole_png = dir.path().join("hole.png");
+    img.save_png(&hole_png).unwrap();
+    let out = exe()
+        .args(["measure", "--calibration"])
+        .arg(&cal_path)
+        .arg(&hole_png)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let d = v["deviation_tcp_mm"].as_array().unwrap();
+    let (dx, dy) = (d[0].as_f64().unwrap(), d[1].as_f64().unwrap());
+    assert!(
+        (dx - 1.5).abs() < 0.002 && (dy - 0.8).abs() < 0.002,
+        "({dx}, {dy})"
+    );
+    let h = v["hole_drill_mm"].as_array().unwrap();
+    assert!((h[0].as_f64().unwrap() - hole_w.x).abs() < 0.003);
+    assert!((h[1].as_f64().unwrap() - hole_w.y).abs() < 0.003);
+
+    // The board image is not a single-hole image: a clear error, exit status 1.
+    let out = exe()
+        .args(["measure", "--calibration"])
+        .arg(&cal_path)
+        .arg(&board_png)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("candidates"));
+}
+
+#[test]
+fn bad_inputs_end_in_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad_board = dir.path().join("board.toml");
+    std::fs::write(
+        &bad_board,
+        "hole_diameter_mm = 5.0\npitch_x_mm = -7.0\npitch_y_mm = 7.0\nmandril_offset_mm = 60.0\n",
+    )
+    .unwrap();
+    let img = dir.path().join("blank.png");
+    drillvision::image::GreyImage::from_u8(64, 48, &[128u8; 64 * 48])
+        .unwrap()
+        .save_png(&img)
+        .unwrap();
+    let out = exe()
+        .args(["calibrate", "--board"])
+        .arg(&bad_board)
+        .arg(&img)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("pitch_x_mm"));
+    let out = exe()
+        .args([
+            "calibrate",
+            "--board",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/data/board.toml"),
+        ])
+        .arg(&img)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let out = exe()
+        .args(["measure", "--calibration"])
+        .arg(dir.path().join("none.json"))
+        .arg(&img)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("none.json"));
+    let rec = dir.path().join("records.xml");
+    std::fs::write(&rec, "<measurements format=\"drillvision-records/1\">").unwrap();
+    let holes = dir.path().join("holes.csv");
+    std::fs::write(&holes, "id,name,x,y,z\n1,A,0,0,0\n").unwrap();
+    let out = exe()
+        .arg("compensate")
+        .arg(&rec)
+        .arg(&holes)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        std::fs::read_to_string(&rec).unwrap(),
+        "<measurements format=\"drillvision-records/1\">"
+    );
+}
