@@ -134,3 +134,12 @@ fn bad_budget_file_fails_with_the_line() {
     let r = run(&["budget", PAPER, "--shard", "4/3", "--out", "/dev/null"]);
     assert_eq!(r.0, 2, "{}", r.2);
 }
+
+#[test]
+fn table1_rayleigh_fit() {
+    // Σ d² = 0.063996 mm²; σ² = Σ d² / 12; CI from χ²₁₂ quantiles 4.404 and 23.337.
+    let (s, lo, hi) = drillvision::uncertainty::report::table1_rayleigh_sigma();
+    assert!((s - (0.063996f64 / 12.0).sqrt()).abs() < 1e-12);
+    assert!((lo - (0.063996f64 / 23.337).sqrt()).abs() < 1e-12 && lo < s && s < hi);
+    assert!((s - 0.0730).abs() < 0.00005, "{s}");
+}

@@ -16,6 +16,20 @@ use std::path::Path;
 /// The paper's Table 1 distances (mm), holes 1-6.
 pub const TABLE1_MM: [f64; 6] = [0.084, 0.077, 0.079, 0.108, 0.115, 0.141];
 
+/// The per-axis standard deviation σ that the six Table 1 distances imply if they are the
+/// radii of an isotropic zero-mean bivariate normal (Rayleigh maximum likelihood,
+/// σ² = Σ d² / (2n)), and its 95 % confidence interval from χ² with 2n = 12 degrees of freedom
+/// (quantiles 4.404 and 23.337, standard tables): `(σ, σ_low, σ_high)` in mm.
+pub fn table1_rayleigh_sigma() -> (f64, f64, f64) {
+    let ss: f64 = TABLE1_MM.iter().map(|d| d * d).sum();
+    let n = TABLE1_MM.len() as f64;
+    (
+        (ss / (2.0 * n)).sqrt(),
+        (ss / 23.337).sqrt(),
+        (ss / 4.404).sqrt(),
+    )
+}
+
 /// The requirement the paper quotes for aircraft assembly: ±0.5 mm.
 pub const REQUIREMENT_MM: f64 = 0.5;
 
@@ -738,6 +752,15 @@ pub fn write_report(
         s,
         "Each measured distance as a percentile of the direct-calibration prediction: {}.\n",
         pct.join("; ")
+    );
+    let (sig, lo, hi) = table1_rayleigh_sigma();
+    let _ = writeln!(
+        s,
+        "Read as radii of an isotropic zero-mean normal, the six distances give σ = {sig:.4} mm per axis (Rayleigh fit; 95 % confidence interval [{lo:.4}, {hi:.4}] mm from χ² with 12 degrees of freedom); the direct-calibration budget predicts σ(e + tracker) = {:.4} / {:.4} mm, the conventional one {:.4} / {:.4} mm.\n",
+        d.outputs[2].standard_uncertainty,
+        d.outputs[3].standard_uncertainty,
+        c.outputs[2].standard_uncertainty,
+        c.outputs[3].standard_uncertainty
     );
     s.push_str(
         "![radial error](histogram.svg)\n\n![XY error and coverage regions](ellipse.svg)\n\n",
