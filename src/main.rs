@@ -40,6 +40,8 @@ enum Command {
     /// Live verification: detect the hole in every frame and print its deviation from the
     /// camera TCP (feature `aravis`).
     Live(cli::live::LiveArgs),
+    /// Run a simulated GigE Vision camera showing a reference hole (feature `aravis`).
+    SimulateCamera(cli::simulate_camera::SimulateCameraArgs),
 }
 
 /// Runs one subcommand. Each arm delegates to its module's `run`.
@@ -56,6 +58,7 @@ fn run(command: Command) -> Result<ExitCode, cli::CliError> {
         Command::Cameras(args) => cli::cameras::run(args),
         Command::Capture(args) => cli::capture::run(args),
         Command::Live(args) => cli::live::run(args),
+        Command::SimulateCamera(args) => cli::simulate_camera::run(args),
     }
 }
 

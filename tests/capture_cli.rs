@@ -173,3 +173,58 @@ fn capture_writes_complete_frames_as_png_and_cameras_lists_the_simulator() {
         assert_eq!((img.width(), img.height()), (W, H));
     }
 }
+
+#[test]
+fn simulate_camera_serves_a_camera_that_live_measures() {
+    let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let cal = dir.path().join("sim-calibration.json");
+    let mut server = Command::new(env!("CARGO_BIN_EXE_drillvision"))
+        .args([
+            "simulate-camera",
+            "--serial",
+            "DVCLI03",
+            "--width",
+            "640",
+            "--height",
+            "480",
+        ])
+        .args([
+            "--hole-x",
+            "-0.25",
+            "--hole-y",
+            "0.4",
+            "--seconds",
+            "20",
+            "--calibration-out",
+        ])
+        .arg(&cal)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = std::time::Instant::now();
+    while !cal.exists() && t.elapsed() < std::time::Duration::from_secs(10) {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let out = Command::new(env!("CARGO_BIN_EXE_drillvision"))
+        .args(["live", "--camera", ADDRESS, "--calibration"])
+        .arg(&cal)
+        .args(["--count", "2", "--format", "json"])
+        .output()
+        .unwrap();
+    let _ = server.kill();
+    let _ = server.wait();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for l in stdout.lines() {
+        let v: serde_json::Value = serde_json::from_str(l).unwrap();
+        let dev = v["deviation_mm"].as_array().unwrap();
+        let (dx, dy) = (dev[0].as_f64().unwrap(), dev[1].as_f64().unwrap());
+        assert!((dx + 0.25).abs() < 0.003 && (dy - 0.4).abs() < 0.003, "{v}");
+    }
+}

@@ -10,6 +10,7 @@ fn capture_commands_explain_how_to_enable_the_aravis_feature() {
         vec!["cameras"],
         vec!["capture", "--camera", "x", "-o", "/tmp/none"],
         vec!["live", "--camera", "x", "--calibration", "c.json"],
+        vec!["simulate-camera"],
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_drillvision"))
             .args(&args)
