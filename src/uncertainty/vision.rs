@@ -9,13 +9,17 @@
 //! of eq. (8) (`calib::file::hand_eye_matrix`) built from the *estimated* parameters
 //! (eqs. 9-11 with their errors), compared with the true transform; in iterative mode the
 //! servo loop of Section 3 is run `n` times. The conventional calibration of eq. (4) adds
-//! the Abbe terms `(z ε_y, -z ε_x)`; the direct calibration of eq. (5) does not.
+//! the Abbe terms `(z ε_y, -z ε_x)` (`equations::eq04_camera_cs_calibration_error`); the
+//! direct calibration of eq. (5) does not. The residual Abbe term of a feature off the TCP
+//! plane is `equations::eq01_hole_in_camera_cs::abbe_terms` with the lever Δ.
 
 use super::distributions::{Distribution, InputSet};
 use super::montecarlo::Model;
 use super::UncertaintyError;
 use crate::calib::file::hand_eye_matrix;
 use crate::calib::CameraParameters;
+use crate::equations::{eq01_hole_in_camera_cs, eq04_camera_cs_calibration_error};
+use crate::pose::SmallPoseError;
 use crate::units::{Millimetres, MmPerPixel, Radians};
 use serde::{Deserialize, Serialize};
 
@@ -231,16 +235,33 @@ impl VisionModel {
         let du = self.pitch_px();
         // Depth of the detected feature relative to the camera TCP plane.
         let delta = x[FOCUS_Z] + x[OBJECT_DISTANCE] + x[RELIEF];
-        // Apparent offset d + a: eq. (1) with the lever z replaced by the residual depth Δ
-        // (eq. 2 holds exactly only for Δ = 0); eq. (4) adds z ε of the hand-eye calibration.
-        let mut a = [-delta * x[ROBOT_EPS_Y], delta * x[ROBOT_EPS_X]];
+        // Apparent offset d + a: eq. (1)'s Abbe terms with the lever z replaced by the residual
+        // depth Δ (eq. 2 removes them exactly only for Δ = 0): `eq01::abbe_terms(ε, Δ)`.
+        let robot = SmallPoseError {
+            eps_x: Radians(x[ROBOT_EPS_X]),
+            eps_y: Radians(x[ROBOT_EPS_Y]),
+            ..SmallPoseError::ZERO
+        };
+        let abbe = eq01_hole_in_camera_cs::abbe_terms(&robot, Millimetres(delta));
+        let mut a = [abbe.x, abbe.y];
         if c.calibration == CalibrationMethod::Conventional {
             //= spec/uncertainty.md#calibration-alternatives
             //# Under the conventional calibration (equation 4) the measured offset MUST carry the
             //# Abbe terms (z ε_y, -z ε_x) of the estimated camera CS orientation error; under the
             //# direct calibration (equation 5) it MUST NOT.
-            a[0] += z * x[HANDEYE_EPS_Y];
-            a[1] -= z * x[HANDEYE_EPS_X];
+            // eq. (4) to first order with δ = 0 (the δ of eq. 4 are the x0, y0 errors, modelled
+            // through eq. 9 below): `eq04::measurement_error_first_order(ε^c, z)`.
+            let cal = SmallPoseError {
+                eps_x: Radians(x[HANDEYE_EPS_X]),
+                eps_y: Radians(x[HANDEYE_EPS_Y]),
+                ..SmallPoseError::ZERO
+            };
+            let e4 = eq04_camera_cs_calibration_error::measurement_error_first_order(
+                &cal,
+                Millimetres(z),
+            );
+            a[0] += e4.x;
+            a[1] += e4.y;
         }
         // Tilt: foreshortening (cos θ) and the ellipse-centre eccentricity -(R²/z) sin θ cos θ.
         let (sy, cy) = x[TILT_Y].sin_cos();
