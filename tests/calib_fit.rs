@@ -355,3 +355,45 @@ fn least_squares_agrees_with_the_equation_modules_fit() {
         }
     }
 }
+
+/// The calibration file format as other programs read it (fixed inputs; the creation time is
+/// set to a constant for the snapshot).
+#[test]
+fn calibration_json_snapshot() {
+    let b = Board::paper();
+    let c = PixelPoint::image_centre(W, H);
+    // exact centres rounded to 1/1000 px so the snapshot does not depend on the last ulp
+    let v: Vec<PixelPoint> = b
+        .holes
+        .iter()
+        .map(|q| {
+            let p = truth(0.02).project(*q) + c;
+            PixelPoint::new(
+                (p.u * 1000.0).round() / 1000.0,
+                (p.v * 1000.0).round() / 1000.0,
+            )
+        })
+        .collect();
+    let mut cal = Calibration::from_centres(&v, W, H, &b, Method::Paper, 2.0, id()).unwrap();
+    cal.created_utc = "2026-12-13T00:00:00Z".into();
+    cal.software_version = "drillvision (snapshot)".into();
+    // Round to 9 significant digits so platform libm differences cannot change the text.
+    let mut json: serde_json::Value = serde_json::to_value(&cal).unwrap();
+    fn round(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Number(n) => {
+                if let Some(f) = n.as_f64() {
+                    if f.fract() != 0.0 {
+                        let r: f64 = format!("{f:.9e}").parse().unwrap();
+                        *v = serde_json::json!(r);
+                    }
+                }
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(round),
+            serde_json::Value::Object(o) => o.values_mut().for_each(round),
+            _ => {}
+        }
+    }
+    round(&mut json);
+    insta::assert_json_snapshot!(json);
+}

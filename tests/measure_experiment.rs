@@ -3,6 +3,14 @@
 
 use drillvision::measure::experiment::{run, ExperimentConfig};
 
+//= spec/measurement.md#experiment
+//= type=test
+//# The experiment MUST compute the error of each hole as the distance from the laser-tracker
+//# target to the total-least-squares line fitted to the tracker points on the drill axis.
+//= spec/measurement.md#experiment
+//= type=test
+//# The experiment MUST run the same cell, seed and holes with the camera-TCP calibration (eq. 5)
+//# and with a conventional camera-CS calibration (eq. 4), so that the two can be compared.
 #[test]
 #[ignore = "about 50 rendered frames: run in release"]
 fn experiment_reproduces_table1_and_shows_the_abbe_error_of_the_conventional_calibration() {
@@ -32,6 +40,12 @@ fn experiment_reproduces_table1_and_shows_the_abbe_error_of_the_conventional_cal
     // Camera-TCP calibration within the paper's 0.15 mm; the conventional one visibly worse.
     assert!(mean("camera-tcp", "iterative") < 0.06);
     assert!(mean("camera-cs", "iterative") > mean("camera-tcp", "iterative") + 0.03);
+    // Every distance is the tracker's: close to the true distance within the tracker noise.
+    assert!(report
+        .runs
+        .iter()
+        .all(|r| (r.distance_mm - r.true_distance_mm).abs() < 0.05));
+    assert_eq!(report.runs.len(), 24);
     // Records: 6 holes x 2 modes for the camera-TCP calibration, and they round-trip.
     assert_eq!(records.records.len(), 12);
     let back =

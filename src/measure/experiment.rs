@@ -426,6 +426,9 @@ pub fn run(
     let detector_cfg = DetectorConfig::default();
     let mut runs = Vec::new();
     let mut recs = records::Records::default();
+    //= spec/measurement.md#experiment
+    //# The experiment MUST run the same cell, seed and holes with the camera-TCP calibration (eq. 5)
+    //# and with a conventional camera-CS calibration (eq. 4), so that the two can be compared.
     let configs = [
         ("camera-tcp (eq. 5)", &cal),
         ("camera-cs (eq. 4)", &cal_conv),
@@ -513,6 +516,9 @@ pub fn run(
                 let target_true = actual[h].coords;
 
                 let target = noisy(target_true);
+                //= spec/measurement.md#experiment
+                //# The experiment MUST compute the error of each hole as the distance from the laser-tracker
+                //# target to the total-least-squares line fitted to the tracker points on the drill axis.
                 let fit = fit_line(&pts).map_err(|e| other(&e))?;
                 let distance = fit.line.distance_to(target).value();
                 let true_distance = (target_true - o).cross(&d).norm();
