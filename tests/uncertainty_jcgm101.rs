@@ -242,6 +242,7 @@ fn loss_inputs(x1: f64, r: f64) -> InputSet {
             &[0.005, 0.005],
             &[1.0, r, r, 1.0],
         ))],
+        correlated: Vec::new(),
     }
 }
 
@@ -527,4 +528,44 @@ fn welch_satterthwaite_and_coverage_factor() {
         g.coverage_factor[0]
     );
     assert!((g.sensitivities[1] - 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn correlated_group_of_non_adjacent_normals_matches_the_joint_entry() {
+    // JCGM 101 9.4 with r = 0.9 again, the two normals in slots 0 and 2 and an unrelated
+    // rectangular input between them: u = 0.1205e-3 (exact: sqrt(1.4525e-8)).
+    use drillvision::uncertainty::NormalGroup;
+    let mut inputs = InputSet::independent([
+        Distribution::Normal {
+            mean: 0.010,
+            sd: 0.005,
+        },
+        Distribution::Rectangular { a: -1.0, b: 1.0 },
+        Distribution::Normal {
+            mean: 0.0,
+            sd: 0.005,
+        },
+    ]);
+    inputs.correlated = vec![NormalGroup {
+        slots: vec![0, 2],
+        correlation: vec![1.0, 0.9, 0.9, 1.0],
+    }];
+    let model = FnModel::new(3, 1, |x: &[f64], y: &mut [f64]| {
+        y[0] = x[0] * x[0] + x[2] * x[2]
+    });
+    let s = MonteCarlo::new(95).run(&model, &inputs, 400_000).unwrap();
+    let sum = summarise(&s.column(0), P).unwrap();
+    let exact = 1.4525e-8f64.sqrt();
+    // Standard error of the sd here is about 0.2 % (heavy right tail); allow 1 %.
+    assert!(
+        (sum.standard_uncertainty - exact).abs() < 0.01 * exact,
+        "{}",
+        sum.standard_uncertainty
+    );
+    // The GUF sees the correlation in U_x: u_c² = c U_x cᵀ with c = (2 x1, 0, 2 x2) = (0.02, 0, 0).
+    let g = gum_framework(&model, &inputs, P).unwrap();
+    assert!((g.standard_uncertainty[0] - 0.02 * 0.005).abs() < 1e-12);
+    // A correlation on a non-normal slot is refused.
+    inputs.correlated[0].slots = vec![0, 1];
+    assert!(MonteCarlo::new(1).run(&model, &inputs, 10).is_err());
 }

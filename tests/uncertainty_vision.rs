@@ -268,3 +268,49 @@ fn invalid_budget_files_name_the_line() {
     let e = err_of("title = \"x\"\n[model]\ncalibration = \"sideways\"\n");
     assert!(e.contains("line 3"), "{e}");
 }
+
+#[test]
+fn correlated_inputs_in_a_budget_file() {
+    let text = format!(
+        "{PAPER}\n[[correlation]]\na = \"robot_repeatability_x\"\nb = \"robot_shift_x\"\nr = 0.5\n"
+    );
+    let b = Budget::from_toml_str(&text, "corr.toml").unwrap();
+    assert_eq!(b.groups.len(), 1);
+    let m = b.model().unwrap();
+    let inputs = b.input_set();
+    let g = gum_framework(&m, &inputs, 0.95).unwrap();
+    let base = gum_framework(&m, &paper().input_set(), 0.95).unwrap();
+    // u_x² gains 2 r u_rep u_shift = 2 * 0.5 * 0.02 * 0.05 = 0.001 mm²; u_y is unchanged.
+    let want = (base.standard_uncertainty[0].powi(2) + 0.001).sqrt();
+    assert!((g.standard_uncertainty[0] - want).abs() < 1e-12);
+    assert!((g.standard_uncertainty[1] - base.standard_uncertainty[1]).abs() < 1e-15);
+    let s = MonteCarlo::new(3).run(&m, &inputs, 200_000).unwrap();
+    let col = s.column(0);
+    let mean = col.iter().sum::<f64>() / col.len() as f64;
+    let sd = (col.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (col.len() - 1) as f64).sqrt();
+    assert!((sd - want).abs() < 0.01 * want, "MC {sd} vs {want}");
+    // Only normal inputs may be correlated, and r must be a correlation; the line is named.
+    let bad = format!("{PAPER}\n[[correlation]]\na = \"relief\"\nb = \"robot_shift_x\"\nr = 0.5\n");
+    let line = bad.lines().count() - 3;
+    let e = Budget::from_toml_str(&bad, "bad.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&format!("line {line}")) && e.contains("normal inputs only"),
+        "{e}"
+    );
+    let bad =
+        format!("{PAPER}\n[[correlation]]\na = \"tracker_x\"\nb = \"robot_shift_x\"\nr = 1.5\n");
+    let e = Budget::from_toml_str(&bad, "bad.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("[-1, 1]"), "{e}");
+    // Three pairwise correlations of 0.9, -0.9, 0.9 are not a valid correlation matrix.
+    let bad = format!(
+        "{PAPER}\n[[correlation]]\na = \"tracker_x\"\nb = \"tracker_y\"\nr = 0.9\n\n[[correlation]]\na = \"tracker_y\"\nb = \"robot_shift_x\"\nr = 0.9\n\n[[correlation]]\na = \"tracker_x\"\nb = \"robot_shift_x\"\nr = -0.9\n"
+    );
+    let e = Budget::from_toml_str(&bad, "bad.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a valid correlation matrix"), "{e}");
+}

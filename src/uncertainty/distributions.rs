@@ -399,6 +399,19 @@ pub enum InputEntry {
 pub struct InputSet {
     /// The entries in input-vector order.
     pub entries: Vec<InputEntry>,
+    /// Correlations among scalar *normal* entries that need not be adjacent (e.g. a budget
+    /// file's `[[correlation]]` tables); each group is sampled jointly (JCGM 101 6.4.8).
+    #[serde(default)]
+    pub correlated: Vec<NormalGroup>,
+}
+
+/// A correlation matrix among scalar normal entries of an input set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NormalGroup {
+    /// Slots of the input vector (each a scalar normal entry), distinct.
+    pub slots: Vec<usize>,
+    /// Correlation matrix, row-major, unit diagonal, symmetric positive semi-definite.
+    pub correlation: Vec<f64>,
 }
 
 impl InputSet {
@@ -406,6 +419,7 @@ impl InputSet {
     pub fn independent(dists: impl IntoIterator<Item = Distribution>) -> Self {
         Self {
             entries: dists.into_iter().map(InputEntry::Scalar).collect(),
+            correlated: Vec::new(),
         }
     }
 
@@ -460,6 +474,18 @@ impl InputSet {
                 }
             }
         }
+        for g in &self.correlated {
+            let m = g.slots.len();
+            for a in 0..m {
+                for b in 0..m {
+                    let (i, j) = (g.slots[a], g.slots[b]);
+                    if i != j && i < n && j < n {
+                        u[i * n + j] =
+                            g.correlation[a * m + b] * (u[i * n + i] * u[j * n + j]).sqrt();
+                    }
+                }
+            }
+        }
         u
     }
 
@@ -472,6 +498,18 @@ impl InputSet {
                 InputEntry::Joint(j) => {
                     out.extend(std::iter::repeat_n(f64::INFINITY, j.mean.len()))
                 }
+            }
+        }
+        out
+    }
+
+    /// For each slot, the index of its entry when that entry is a scalar.
+    fn slot_entries(&self) -> Vec<Option<usize>> {
+        let mut out = Vec::with_capacity(self.len());
+        for (i, e) in self.entries.iter().enumerate() {
+            match e {
+                InputEntry::Scalar(_) => out.push(Some(i)),
+                InputEntry::Joint(j) => out.extend(std::iter::repeat_n(None, j.mean.len())),
             }
         }
         out
@@ -497,8 +535,62 @@ impl InputSet {
                 },
             });
         }
+        let mut groups = Vec::with_capacity(self.correlated.len());
+        let slot_entry = self.slot_entries();
+        for (gi, g) in self.correlated.iter().enumerate() {
+            let bad =
+                |m: String| UncertaintyError::Covariance(format!("correlation group {gi}: {m}"));
+            let m = g.slots.len();
+            let mut mean = Vec::with_capacity(m);
+            let mut sd = Vec::with_capacity(m);
+            for (a, &slot) in g.slots.iter().enumerate() {
+                if g.slots[..a].contains(&slot) {
+                    return Err(bad(format!("slot {slot} appears twice")));
+                }
+                match slot_entry
+                    .get(slot)
+                    .and_then(|e| *e)
+                    .map(|e| &self.entries[e])
+                {
+                    Some(InputEntry::Scalar(Distribution::Normal { mean: mu, sd: s })) => {
+                        mean.push(*mu);
+                        sd.push(*s);
+                    }
+                    _ => return Err(bad(format!("slot {slot} is not a scalar normal input"))),
+                }
+            }
+            if g.correlation.len() != m * m {
+                return Err(bad(format!(
+                    "{} correlation entries for {m} inputs",
+                    g.correlation.len()
+                )));
+            }
+            for a in 0..m {
+                if (g.correlation[a * m + a] - 1.0).abs() > 1e-12 {
+                    return Err(bad("the diagonal of a correlation matrix must be 1".into()));
+                }
+                for b in 0..m {
+                    let r = g.correlation[a * m + b];
+                    if !(-1.0..=1.0).contains(&r) {
+                        return Err(bad(format!("correlation {r} is outside [-1, 1]")));
+                    }
+                }
+            }
+            let unit = CorrelatedNormals {
+                mean: vec![0.0; m],
+                covariance: g.correlation.clone(),
+            };
+            let chol = unit.cholesky().map_err(|e| bad(e.to_string()))?;
+            groups.push(Group {
+                slots: g.slots.clone(),
+                mean,
+                sd,
+                chol,
+            });
+        }
         Ok(InputSampler {
             parts,
+            groups,
             len: self.len(),
         })
     }
@@ -510,10 +602,19 @@ enum Part {
     Joint { mean: Vec<f64>, chol: Vec<f64> },
 }
 
+#[derive(Clone, Debug)]
+struct Group {
+    slots: Vec<usize>,
+    mean: Vec<f64>,
+    sd: Vec<f64>,
+    chol: Vec<f64>,
+}
+
 /// Draws whole input vectors (see [`InputSet::sampler`]).
 #[derive(Clone, Debug)]
 pub struct InputSampler {
     parts: Vec<Part>,
+    groups: Vec<Group>,
     len: usize,
 }
 
@@ -560,6 +661,34 @@ impl InputSampler {
                     }
                     k += m;
                 }
+            }
+        }
+        // Correlated groups of scalar normals: their independent draws are standard normals
+        // z_i = (x_i - μ_i)/σ_i; replace them by μ + σ ⊙ (L z), L the Cholesky factor of R.
+        for g in &self.groups {
+            let m = g.slots.len();
+            let mut z = [0.0f64; 16];
+            let mut zv;
+            let z: &mut [f64] = if m <= 16 {
+                &mut z[..m]
+            } else {
+                zv = vec![0.0; m];
+                &mut zv
+            };
+            for (a, zi) in z.iter_mut().enumerate() {
+                *zi = if g.sd[a] > 0.0 {
+                    (x[g.slots[a]] - g.mean[a]) / g.sd[a]
+                } else {
+                    0.0
+                };
+            }
+            for a in 0..m {
+                let s: f64 = g.chol[a * m..a * m + a + 1]
+                    .iter()
+                    .zip(z.iter())
+                    .map(|(l, zb)| l * zb)
+                    .sum();
+                x[g.slots[a]] = g.mean[a] + g.sd[a] * s;
             }
         }
     }

@@ -25,7 +25,7 @@ pub mod special;
 pub mod summary;
 pub mod vision;
 
-pub use distributions::{CorrelatedNormals, Distribution, InputEntry, InputSet};
+pub use distributions::{CorrelatedNormals, Distribution, InputEntry, InputSet, NormalGroup};
 pub use montecarlo::{FnModel, Model, MonteCarlo, Samples};
 
 /// Errors of the uncertainty domain. Each says which parameter, input or file line is wrong.

@@ -511,6 +511,10 @@ pub struct Budget {
     pub model: ModelConfig,
     /// The inputs, in the model's input order.
     pub inputs: Vec<BudgetInput>,
+    /// Correlations between normal inputs (`[[correlation]]` tables).
+    pub correlations: Vec<BudgetCorrelation>,
+    /// The correlated groups built from them (slots in the model's input order).
+    pub groups: Vec<super::distributions::NormalGroup>,
 }
 
 #[derive(Deserialize)]
@@ -519,6 +523,27 @@ struct RawBudget {
     title: String,
     model: toml::Spanned<ModelConfig>,
     input: Vec<toml::Spanned<RawInput>>,
+    #[serde(default)]
+    correlation: Vec<toml::Spanned<RawCorrelation>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCorrelation {
+    a: String,
+    b: String,
+    r: f64,
+}
+
+/// A correlation coefficient between two normal inputs of a budget file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BudgetCorrelation {
+    /// First input's name.
+    pub a: String,
+    /// Second input's name.
+    pub b: String,
+    /// The correlation coefficient r(a, b) in [-1, 1].
+    pub r: f64,
 }
 
 #[derive(Deserialize)]
@@ -628,10 +653,112 @@ impl Budget {
                 missing.join(", ")
             )));
         }
+        let inputs: Vec<BudgetInput> = slots.into_iter().map(|s| s.expect("checked")).collect();
+        // Correlations: only between normal inputs; connected inputs form one group.
+        let mut pairs = Vec::new();
+        let mut correlations = Vec::new();
+        let mut first_line = Vec::new();
+        for c in raw.correlation {
+            let line = line_of(text, c.span().start);
+            let c = c.into_inner();
+            let find = |name: &str| {
+                idx::INPUTS
+                    .iter()
+                    .position(|i| i.name == name)
+                    .ok_or_else(|| {
+                        err(format!(
+                            "line {line}: correlation names unknown input `{name}`"
+                        ))
+                    })
+            };
+            let (i, j) = (find(&c.a)?, find(&c.b)?);
+            if i == j {
+                return Err(err(format!(
+                    "line {line}: a correlation needs two different inputs"
+                )));
+            }
+            if !(c.r.is_finite() && (-1.0..=1.0).contains(&c.r)) {
+                return Err(err(format!(
+                    "line {line}: correlation r = {} must be in [-1, 1]",
+                    c.r
+                )));
+            }
+            for (k, name) in [(i, &c.a), (j, &c.b)] {
+                if !matches!(inputs[k].distribution, Distribution::Normal { .. }) {
+                    return Err(err(format!(
+                        "line {line}: input `{name}` is {}, but correlations are supported between normal inputs only",
+                        inputs[k].distribution.name()
+                    )));
+                }
+            }
+            pairs.push((i, j, c.r));
+            first_line.push(line);
+            correlations.push(BudgetCorrelation {
+                a: c.a,
+                b: c.b,
+                r: c.r,
+            });
+        }
+        let mut comp: Vec<usize> = (0..idx::COUNT).collect();
+        fn root(c: &mut [usize], mut i: usize) -> usize {
+            while c[i] != i {
+                c[i] = c[c[i]];
+                i = c[i];
+            }
+            i
+        }
+        for &(i, j, _) in &pairs {
+            let (ri, rj) = (root(&mut comp, i), root(&mut comp, j));
+            comp[ri] = rj;
+        }
+        let mut groups = Vec::new();
+        for r0 in 0..idx::COUNT {
+            let members: Vec<usize> = (0..idx::COUNT)
+                .filter(|&k| pairs.iter().any(|p| p.0 == k || p.1 == k) && root(&mut comp, k) == r0)
+                .collect();
+            if members.len() < 2 {
+                continue;
+            }
+            let m = members.len();
+            let mut corr = vec![0.0; m * m];
+            for a in 0..m {
+                corr[a * m + a] = 1.0;
+            }
+            let mut line = 0;
+            for (p, &(i, j, r)) in pairs.iter().enumerate() {
+                if let (Some(a), Some(b)) = (
+                    members.iter().position(|&k| k == i),
+                    members.iter().position(|&k| k == j),
+                ) {
+                    corr[a * m + b] = r;
+                    corr[b * m + a] = r;
+                    if line == 0 {
+                        line = first_line[p];
+                    }
+                }
+            }
+            let g = super::distributions::NormalGroup {
+                slots: members,
+                correlation: corr,
+            };
+            let test = InputSet {
+                entries: inputs
+                    .iter()
+                    .map(|i| super::distributions::InputEntry::Scalar(i.distribution.clone()))
+                    .collect(),
+                correlated: vec![g.clone()],
+            };
+            test.sampler().map_err(|e| {
+                err(format!("line {line}: the correlations of this group are not a valid correlation matrix: {e}"))
+            })?;
+            groups.push(g);
+        }
         Ok(Budget {
             title: raw.title,
             model,
-            inputs: slots.into_iter().map(|s| s.expect("checked")).collect(),
+            inputs,
+            correlations,
+            groups,
         })
     }
 
@@ -650,7 +777,9 @@ impl Budget {
 
     /// The input set in the model's order.
     pub fn input_set(&self) -> InputSet {
-        InputSet::independent(self.inputs.iter().map(|i| i.distribution.clone()))
+        let mut set = InputSet::independent(self.inputs.iter().map(|i| i.distribution.clone()));
+        set.correlated = self.groups.clone();
+        set
     }
 
     /// The model.
