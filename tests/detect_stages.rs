@@ -309,12 +309,12 @@ fn subpixel_edges_match_the_analytic_edge_and_outliers_get_no_weight() {
         },
     );
     assert!(pts.len() as f64 > 0.95 * truth.perimeter());
-    // Area-sampled edge, noise-free: each edge point within 0.15 px of the analytic ellipse
+    // Area-sampled edge without blur, noise-free: each edge point within 0.2 px of the analytic ellipse
     // (the pixel grid's bilinear bias) and the mean signed distance within 0.02 px.
     let d: Vec<f64> = pts.iter().map(|p| truth.orthogonal_distance(*p)).collect();
     let worst = d.iter().map(|x| x.abs()).fold(0.0, f64::max);
     let mean = d.iter().sum::<f64>() / d.len() as f64;
-    assert!(worst < 0.15 && mean.abs() < 0.02, "{worst} {mean}");
+    assert!(worst < 0.2 && mean.abs() < 0.01, "{worst} {mean}");
     // Add outliers (a burr): the robust fit gives them zero weight.
     let mut with_burr = pts.clone();
     for p in with_burr.iter_mut().take(40) {

@@ -778,6 +778,10 @@ fn refine_subpixel(
             window_px: cfg.p.subpixel_window_px,
         };
         let pts = subpixel::edge_points(img, &e, &params);
+        let opts = geometric::RobustOptions {
+            rounds: if pass == 0 { opts.rounds } else { 2 },
+            ..opts
+        };
         let fit = geometric::fit_ellipse_robust(&pts, Some(e), &opts).map_err(|source| {
             DetectError::Fit {
                 stage: "sub-pixel",
@@ -935,6 +939,15 @@ fn detect_impl(
             let (e, rms, frac) = saliency_snake(img, cfg, origin)?;
             Ok(HoleDetection::from_ellipse(e, rms, frac, method))
         }
+        //= spec/detect.md#accuracy
+        //# On the fixed seeded simulator set, the saliency-snake and saliency-snake-subpixel methods
+        //# MUST detect every image of every category with a centre error below 0.5 px.
+        //= spec/detect.md#accuracy
+        //# On clean images (noise about 2 grey levels, 1 px blur, no texture) the
+        //# saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.005 px.
+        //= spec/detect.md#accuracy
+        //# The saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.05 px with
+        //# burrs or dust and at most 0.02 px under heavy noise or extreme exposure.
         Method::SaliencySnakeSubpixel => {
             let (e0, _, _) = saliency_snake(img, cfg, origin)?;
             let (e, rms, frac) = refine_subpixel(img, e0, cfg)?;

@@ -56,9 +56,8 @@ pub fn downsample(img: &GreyImage, f: usize) -> FloatImage {
     for j in 0..h {
         acc.iter_mut().for_each(|a| *a = 0);
         for v in j * f_v..(j + 1) * f_v {
-            let row = img.row(v);
-            for (i, a) in acc.iter_mut().enumerate() {
-                let s = &row[i * f_u..(i + 1) * f_u];
+            let row = &img.row(v)[..w * f_u];
+            for (a, s) in acc.iter_mut().zip(row.chunks_exact(f_u)) {
                 *a += s.iter().map(|&x| u32::from(x)).sum::<u32>();
             }
         }
@@ -104,15 +103,36 @@ pub fn binomial_blur(img: &FloatImage) -> FloatImage {
     }
 }
 
-/// The median of the values (0 for none).
+/// The median of the values (0 for none), to 1/4096 of their range: a histogram of 4096
+/// bins between the smallest and largest value, then linear interpolation in the bin.
 fn median(values: &[f32]) -> f32 {
     if values.is_empty() {
         return 0.0;
     }
-    let mut v = values.to_vec();
-    let mid = v.len() / 2;
-    let (_, m, _) = v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    *m
+    let (lo, hi) = values
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    if !(hi > lo) {
+        return lo;
+    }
+    const BINS: usize = 4096;
+    let k = (BINS as f32 - 1.0) / (hi - lo);
+    let mut hist = vec![0u32; BINS];
+    for &x in values {
+        hist[((x - lo) * k) as usize] += 1;
+    }
+    let half = values.len() as u64 / 2;
+    let mut acc = 0u64;
+    for (i, &c) in hist.iter().enumerate() {
+        if acc + u64::from(c) > half {
+            let frac = (half - acc) as f32 / c as f32;
+            return lo + (i as f32 + frac) / k;
+        }
+        acc += u64::from(c);
+    }
+    hi
 }
 
 /// The frequency-tuned saliency map of a (downsampled) image, normalised to 0..=255

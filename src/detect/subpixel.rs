@@ -68,31 +68,63 @@ pub fn polarity(img: &GreyImage, e: &Ellipse, search_px: f64) -> f64 {
     }
 }
 
+/// Per-normal measurements of the first phase.
+struct Normal {
+    /// Point on the ellipse and outward unit normal.
+    c: [f64; 2],
+    q: [f64; 2],
+    /// Approximate edge (sample index): centroid of the derivative around its peak.
+    centre: f64,
+    /// Inner and outer levels (signed profile) from the flanks.
+    lin: f64,
+    lout: f64,
+    /// Peak of the signed derivative.
+    peak: f64,
+    /// Offset of this normal's profile in the shared buffer.
+    offset: usize,
+}
+
+/// Half-width (normals) of the running mean of the flank levels along the contour.
+pub const LEVEL_SMOOTHING: usize = 8;
+
 /// Sub-pixel edge points along the normals of `e`.
+///
+/// Phase 1, per normal: signed profile, derivative peak, centroid of the positive derivative
+/// within `+-window` (recentred once), and the two grey levels as means over 2 px flanks
+/// beyond the window. Phase 2: the levels are averaged over `+-LEVEL_SMOOTHING` neighbouring
+/// normals (surface texture next to the edge otherwise shifts the local mid-level), and the
+/// edge is where the profile crosses the mid-level, by linear interpolation, nearest to the
+/// centroid.
 pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64; 2]> {
     let sign = polarity(img, e, p.search_px);
     let n = ((e.perimeter() / p.spacing_px).round() as usize).max(16);
     let m = (p.search_px / STEP).round() as isize;
     let len = (2 * m + 1) as usize;
-    let mut prof = vec![0f64; len];
+    let mut profiles: Vec<f64> = Vec::with_capacity(n * len);
     let mut deriv = vec![0f64; len];
-    let mut found: Vec<([f64; 2], [f64; 2], f64, f64)> = Vec::with_capacity(n);
+    let mut normals: Vec<Normal> = Vec::with_capacity(n);
     let half_w = p.window_px / STEP;
+    let flank = (2.0 / STEP) as isize;
     'normals: for k in 0..n {
         let t = k as f64 * std::f64::consts::TAU / n as f64;
         let c = e.point_at(t);
         let q = e.normal_at(t);
-        for (j, slot) in prof.iter_mut().enumerate() {
+        let offset = profiles.len();
+        for j in 0..len {
             let s = (j as isize - m) as f64 * STEP;
             match bilinear(img, c[0] + s * q[0], c[1] + s * q[1]) {
-                Some(x) => *slot = x,
-                None => continue 'normals,
+                Some(x) => profiles.push(sign * x),
+                None => {
+                    profiles.truncate(offset);
+                    continue 'normals;
+                }
             }
         }
+        let prof = &profiles[offset..offset + len];
         deriv[0] = 0.0;
         deriv[len - 1] = 0.0;
         for j in 1..len - 1 {
-            deriv[j] = sign * (prof[j + 1] - prof[j - 1]) / (2.0 * STEP);
+            deriv[j] = (prof[j + 1] - prof[j - 1]) / (2.0 * STEP);
         }
         let (jmax, &dmax) = deriv
             .iter()
@@ -100,9 +132,9 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
             .max_by(|a, b| a.1.total_cmp(b.1))
             .unwrap_or((0, &0.0));
         if !(dmax > 0.0) {
+            profiles.truncate(offset);
             continue;
         }
-        // Centroid of the positive derivative around the peak, recentred once.
         let mut centre = jmax as f64;
         for _ in 0..2 {
             let lo = (centre - half_w).ceil().max(0.0) as usize;
@@ -115,25 +147,85 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
                 }
             }
             if sw <= 0.0 {
+                profiles.truncate(offset);
                 continue 'normals;
             }
             centre = sj / sw;
         }
-        let s = (centre - m as f64) * STEP;
-        found.push((c, q, s, dmax));
+        let hw = half_w.round() as isize;
+        let jc = centre.round() as isize;
+        let (a0, a1) = ((jc - hw - flank).max(0), (jc - hw).max(0));
+        let (b0, b1) = (
+            (jc + hw).min(len as isize - 1),
+            (jc + hw + flank).min(len as isize - 1),
+        );
+        if a1 <= a0 || b1 <= b0 {
+            profiles.truncate(offset);
+            continue;
+        }
+        let mean = |x0: isize, x1: isize| {
+            (x0..=x1).map(|j| prof[j as usize]).sum::<f64>() / (x1 - x0 + 1) as f64
+        };
+        normals.push(Normal {
+            c,
+            q,
+            centre,
+            lin: mean(a0, a1),
+            lout: mean(b0, b1),
+            peak: dmax,
+            offset,
+        });
     }
-    if found.is_empty() {
+    if normals.is_empty() {
         return Vec::new();
     }
-    let mut peaks: Vec<f64> = found.iter().map(|f| f.3).collect();
+    let mut peaks: Vec<f64> = normals.iter().map(|f| f.peak).collect();
     let mid = peaks.len() / 2;
     let (_, med, _) = peaks.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     let min_peak = *med / 3.0;
-    found
-        .iter()
-        .filter(|f| f.3 >= min_peak)
-        .map(|(c, q, s, _)| [c[0] + s * q[0], c[1] + s * q[1]])
-        .collect()
+    let nn = normals.len();
+    let kk = LEVEL_SMOOTHING.min((nn - 1) / 2);
+    // Running sums of the levels (cyclic) for the smoothing window.
+    let mut out = Vec::with_capacity(nn);
+    let (mut sin, mut sout) = (0.0, 0.0);
+    for i in 0..=2 * kk {
+        let j = (i + nn - kk) % nn;
+        sin += normals[j].lin;
+        sout += normals[j].lout;
+    }
+    let wn = (2 * kk + 1) as f64;
+    for i in 0..nn {
+        if i > 0 {
+            let (add, drop) = ((i + kk) % nn, (i + nn - kk - 1) % nn);
+            sin += normals[add].lin - normals[drop].lin;
+            sout += normals[add].lout - normals[drop].lout;
+        }
+        let nrm = &normals[i];
+        if nrm.peak < min_peak {
+            continue;
+        }
+        let half = 0.5 * (sin + sout) / wn;
+        let prof = &profiles[nrm.offset..nrm.offset + len];
+        let mut best: Option<f64> = None;
+        for k in 0..len - 1 {
+            let (p0, p1) = (prof[k], prof[k + 1]);
+            if p0 <= half && half < p1 {
+                let x = k as f64 + (half - p0) / (p1 - p0);
+                if best.is_none_or(|b| (x - nrm.centre).abs() < (b - nrm.centre).abs()) {
+                    best = Some(x);
+                }
+            }
+        }
+        let Some(x) = best else {
+            continue;
+        };
+        if (x - nrm.centre).abs() > half_w {
+            continue;
+        }
+        let s = (x - m as f64) * STEP;
+        out.push([nrm.c[0] + s * nrm.q[0], nrm.c[1] + s * nrm.q[1]]);
+    }
+    out
 }
 
 #[cfg(test)]

@@ -1,0 +1,263 @@
+//! Accuracy of every method against the simulator's ground truth, per disturbance category
+//! (issue 3 targets; paper Fig. 9 robustness cases). The fixed seeded set runs in every
+//! `cargo test`; the long sweep is `#[ignore]`d (run it with
+//! `cargo test --release --test detect_accuracy -- --ignored --nocapture`).
+
+use drillvision::detect::{self, DetectorConfig, Method};
+use drillvision::sim::{reference_case, Category};
+
+struct Stats {
+    n: usize,
+    failed: usize,
+    rms: f64,
+    max: f64,
+}
+
+fn stats(errs: &[Option<f64>]) -> Stats {
+    let ok: Vec<f64> = errs.iter().flatten().copied().collect();
+    let rms = (ok.iter().map(|e| e * e).sum::<f64>() / ok.len().max(1) as f64).sqrt();
+    Stats {
+        n: errs.len(),
+        failed: errs.len() - ok.len(),
+        rms,
+        max: ok.iter().copied().fold(0.0, f64::max),
+    }
+}
+
+fn sweep(seeds: std::ops::Range<u64>, methods: &[Method]) -> Vec<(Category, Method, Stats)> {
+    let cfg = DetectorConfig::default();
+    let mut out = Vec::new();
+    for cat in Category::ALL {
+        let cases: Vec<_> = seeds
+            .clone()
+            .map(|s| reference_case(cat, s).expect("simulator case"))
+            .collect();
+        for &m in methods {
+            let errs: Vec<Option<f64>> = cases
+                .iter()
+                .map(|r| {
+                    let truth = r.holes[0].ellipse.centre;
+                    detect::detect(&r.image, m, &cfg)
+                        .ok()
+                        .map(|d| d.center.distance(truth).0)
+                })
+                .collect();
+            let s = stats(&errs);
+            eprintln!(
+                "{cat:?} {m}: n={} failed={} rms={:.4} max={:.4}",
+                s.n, s.failed, s.rms, s.max
+            );
+            out.push((cat, m, s));
+        }
+    }
+    out
+}
+
+#[test]
+#[ignore = "long sweep: 20 seeds x 7 categories x 4 methods"]
+fn accuracy_sweep_all_methods() {
+    let res = sweep(100..120, &Method::ALL);
+    for (cat, m, s) in &res {
+        if matches!(m, Method::SaliencySnakeSubpixel) {
+            assert_eq!(s.failed, 0, "{cat:?}");
+            assert!(s.max < 0.5, "{cat:?}");
+        }
+    }
+}
+
+/// Reference values (issue 3, "Accuracy and speed targets"), in px.
+mod targets {
+    /// Every image of every category detected with a centre error below this.
+    pub const DETECTED: f64 = 0.5;
+    /// Centre RMS of the sub-pixel method on clean images as the issue defines them
+    /// (noise ~2 DN, 1 px blur; no texture, no falloff).
+    pub const CLEAN_RMS: f64 = 0.005;
+    /// With burrs or dust.
+    pub const DISTURBED_RMS: f64 = 0.05;
+    /// Heavy noise or extreme exposure.
+    pub const NOISE_EXPOSURE_RMS: f64 = 0.02;
+    /// The simulator's Clean category adds machined texture and light falloff: measured
+    /// 0.0083 px RMS over 20 seeds (`accuracy_sweep_all_methods`); the texture next to the
+    /// edge is the limit (0.0031 px without it). Bound with margin for 3 seeds.
+    pub const SIM_CLEAN_RMS: f64 = 0.012;
+}
+
+//= spec/detect.md#accuracy
+//= type=test
+//# On the fixed seeded simulator set, the saliency-snake and saliency-snake-subpixel methods
+//# MUST detect every image of every category with a centre error below 0.5 px.
+//= spec/detect.md#accuracy
+//= type=test
+//# The saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.05 px with
+//# burrs or dust and at most 0.02 px under heavy noise or extreme exposure.
+#[test]
+fn fixed_set_every_category_detected_within_targets() {
+    let cfg = DetectorConfig::default();
+    let mut ls_disturbed = Vec::new();
+    let mut sub_disturbed = Vec::new();
+    for cat in Category::ALL {
+        let mut sub = Vec::new();
+        for seed in 100..103 {
+            let r = reference_case(cat, seed).expect("simulator case");
+            let truth = r.holes[0].ellipse.centre;
+            for m in [Method::SaliencySnake, Method::SaliencySnakeSubpixel] {
+                let d = detect::detect(&r.image, m, &cfg)
+                    .unwrap_or_else(|e| panic!("{cat:?} seed {seed} {m}: {e}"));
+                let err = d.center.distance(truth).0;
+                assert!(err < targets::DETECTED, "{cat:?} seed {seed} {m}: {err}");
+                if m == Method::SaliencySnakeSubpixel {
+                    sub.push(Some(err));
+                }
+            }
+            if matches!(cat, Category::Burrs | Category::Dust) {
+                let ls = detect::detect(&r.image, Method::LeastSquares, &cfg)
+                    .ok()
+                    .map(|d| d.center.distance(truth).0);
+                ls_disturbed.push(ls);
+                sub_disturbed.push(sub.last().copied().flatten());
+            }
+        }
+        let s = stats(&sub);
+        let bound = match cat {
+            Category::Clean | Category::Tilted => targets::SIM_CLEAN_RMS,
+            Category::Burrs | Category::Dust => targets::DISTURBED_RMS,
+            Category::HeavyNoise | Category::UnderExposed | Category::OverExposed => {
+                targets::NOISE_EXPOSURE_RMS
+            }
+        };
+        assert!(s.rms <= bound, "{cat:?}: rms {} > {bound}", s.rms);
+    }
+    // The least-squares baseline is pulled by burrs and dust (paper Fig. 9): on the same
+    // images it is at least 5 times worse than the sub-pixel method.
+    let ls = stats(&ls_disturbed);
+    let sub = stats(&sub_disturbed);
+    assert!(
+        ls.failed > 0 || ls.rms > 5.0 * sub.rms,
+        "LS {} vs {}",
+        ls.rms,
+        sub.rms
+    );
+}
+
+//= spec/detect.md#accuracy
+//= type=test
+//# On clean images (noise about 2 grey levels, 1 px blur, no texture) the
+//# saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.005 px.
+#[test]
+fn clean_images_reach_five_thousandths_of_a_pixel() {
+    use drillvision::sim::{reference_case_spec, TextureConfig};
+    let cfg = DetectorConfig::default();
+    let errs: Vec<Option<f64>> = (200..208)
+        .map(|seed| {
+            let mut spec = reference_case_spec(Category::Clean, seed);
+            spec.imaging.texture = TextureConfig::NONE;
+            spec.imaging.light_falloff = 0.0;
+            let r = spec.render().expect("simulator case");
+            let truth = r.holes[0].ellipse.centre;
+            detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg)
+                .ok()
+                .map(|d| d.center.distance(truth).0)
+        })
+        .collect();
+    let s = stats(&errs);
+    assert_eq!(s.failed, 0);
+    assert!(s.rms <= targets::CLEAN_RMS, "rms {} max {}", s.rms, s.max);
+}
+
+#[test]
+fn sixteen_bit_frames_are_detected() {
+    use drillvision::image::BitDepth;
+    use drillvision::sim::reference_case_spec;
+    let mut spec = reference_case_spec(Category::Clean, 7);
+    spec.imaging.bit_depth = BitDepth::Sixteen;
+    let r = spec.render().expect("simulator case");
+    assert_eq!(r.image.bit_depth(), BitDepth::Sixteen);
+    let d = detect::detect(
+        &r.image,
+        Method::SaliencySnakeSubpixel,
+        &DetectorConfig::default(),
+    )
+    .unwrap();
+    assert!(
+        d.center.distance(r.holes[0].ellipse.centre).0 < 0.03,
+        "{d:?}"
+    );
+}
+
+//= spec/detect.md#api
+//= type=test
+//# `find_hole_regions` MUST return one region per hole-like salient blob that does not touch the
+//# image border.
+#[test]
+fn simulated_board_gives_nine_regions_and_centres() {
+    use drillvision::sim::{render_board, BoardSpec, ImagingConfig};
+    let r = render_board(&BoardSpec::default(), &ImagingConfig::default(), 3).expect("board");
+    let cfg = DetectorConfig::default();
+    let regions = detect::find_hole_regions(&r.image, &cfg).unwrap();
+    assert_eq!(regions.len(), 9, "{regions:?}");
+    for c in &regions {
+        let d = detect::detect_in_region(&r.image, c.region, Method::SaliencySnakeSubpixel, &cfg)
+            .unwrap();
+        let best = r
+            .holes
+            .iter()
+            .map(|h| d.center.distance(h.ellipse.centre).0)
+            .fold(f64::INFINITY, f64::min);
+        assert!(best < 0.05, "{d:?}: {best}");
+    }
+}
+
+#[test]
+#[ignore = "diagnosis: error budget of the clean category"]
+fn diagnose_clean_error_sources() {
+    use drillvision::sim::{reference_case_spec, NoiseConfig, TextureConfig};
+    let variants: [(&str, fn(&mut drillvision::sim::CaseSpec)); 5] = [
+        ("default", |_| {}),
+        ("no-noise", |c| c.imaging.noise = NoiseConfig::NONE),
+        ("no-texture", |c| c.imaging.texture = TextureConfig::NONE),
+        ("no-falloff", |c| c.imaging.light_falloff = 0.0),
+        ("ideal+blur", |c| {
+            c.imaging.noise = NoiseConfig::NONE;
+            c.imaging.texture = TextureConfig::NONE;
+            c.imaging.light_falloff = 0.0;
+        }),
+    ];
+    let only_ideal = std::env::var("DIAG_IDEAL").is_ok();
+    let params: Vec<(&str, drillvision::detect::DetectorParams)> = vec![
+        ("defaults", Default::default()),
+        (
+            "window1.5",
+            drillvision::detect::DetectorParams {
+                subpixel_window_px: 1.5,
+                ..Default::default()
+            },
+        ),
+    ];
+    for (pname, p) in params {
+        let cfg = DetectorConfig::new(p).unwrap();
+        for (name, f) in variants {
+            if only_ideal && name != "ideal+blur" && name != "default" {
+                continue;
+            }
+            let name = format!("{pname}/{name}");
+            let mut errs = Vec::new();
+            for seed in 100..112 {
+                let mut spec = reference_case_spec(Category::Clean, seed);
+                f(&mut spec);
+                let r = spec.render().unwrap();
+                let t = r.holes[0].ellipse.centre;
+                let d = detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg).unwrap();
+                errs.push(Some(d.center.distance(t).0));
+                if seed == 102 {
+                    eprintln!(
+                        "  {name} {seed}: du={:.4} dv={:.4}",
+                        d.center.u - t.u,
+                        d.center.v - t.v
+                    );
+                }
+            }
+            let s = stats(&errs);
+            eprintln!("{name}: rms={:.4} max={:.4}", s.rms, s.max);
+        }
+    }
+}
