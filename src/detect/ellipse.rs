@@ -126,6 +126,26 @@ impl Ellipse {
         }
     }
 
+    /// [`Self::sampson_distance`] with the trigonometry precomputed once, for evaluating many
+    /// points against one ellipse.
+    pub fn sampson_fn(&self) -> impl Fn([f64; 2]) -> f64 {
+        let (s, c) = self.angle.sin_cos();
+        let (cu, cv, b) = (self.cu, self.cv, self.b);
+        let (ia2, ib2) = (1.0 / (self.a * self.a), 1.0 / (self.b * self.b));
+        move |p: [f64; 2]| {
+            let (du, dv) = (p[0] - cu, p[1] - cv);
+            let x = c * du + s * dv;
+            let y = -s * du + c * dv;
+            let f = x * x * ia2 + y * y * ib2 - 1.0;
+            let g = 2.0 * (x * x * ia2 * ia2 + y * y * ib2 * ib2).sqrt();
+            if g > 0.0 {
+                f / g
+            } else {
+                -b
+            }
+        }
+    }
+
     /// The orthogonal (geometric) distance from `p` to the ellipse (px, positive outside),
     /// computed by Newton iteration on the foot point (Eberly's formulation), accurate to
     /// 1e-9 px.

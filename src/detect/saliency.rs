@@ -78,12 +78,26 @@ pub fn binomial_blur(img: &FloatImage) -> FloatImage {
     let mut tmp = vec![0f32; w * h];
     for v in 0..h {
         let row = &img.data[v * w..(v + 1) * w];
-        for u in 0..w {
+        let out = &mut tmp[v * w..(v + 1) * w];
+        let tap = |u: usize| {
             let mut s = 0.0;
             for (k, kv) in K.iter().enumerate() {
                 s += kv * row[clamp(u as isize + k as isize - 2, w)];
             }
-            tmp[v * w + u] = s;
+            s
+        };
+        if w < 5 {
+            for (u, o) in out.iter_mut().enumerate() {
+                *o = tap(u);
+            }
+            continue;
+        }
+        // Interior without clamping; the two columns at each end with it.
+        for (o, win) in out[2..w - 2].iter_mut().zip(row.windows(5)) {
+            *o = K[0] * win[0] + K[1] * win[1] + K[2] * win[2] + K[3] * win[3] + K[4] * win[4];
+        }
+        for u in [0, 1, w - 2, w - 1] {
+            out[u] = tap(u);
         }
     }
     let mut out = vec![0f32; w * h];

@@ -34,10 +34,8 @@ pub struct Vote {
 
 /// Counts the points within `eps_d` of the ellipse.
 pub fn count_votes(e: &Ellipse, points: &[[f64; 2]], eps_d: f64) -> usize {
-    points
-        .iter()
-        .filter(|p| e.sampson_distance(**p).abs() <= eps_d)
-        .count()
+    let d = e.sampson_fn();
+    points.iter().filter(|p| d(**p).abs() <= eps_d).count()
 }
 
 /// Runs the vote over `m` candidates; `None` when no six-point draw gave an ellipse
@@ -73,9 +71,10 @@ pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote
         }
     }
     let (e, votes) = best?;
+    let d = e.sampson_fn();
     let voters: Vec<[f64; 2]> = points
         .iter()
-        .filter(|p| e.sampson_distance(**p).abs() <= eps_d)
+        .filter(|p| d(**p).abs() <= eps_d)
         .copied()
         .collect();
     let refined = fit_ellipse_direct(&voters).unwrap_or(e);
