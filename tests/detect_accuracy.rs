@@ -211,7 +211,8 @@ fn simulated_board_gives_nine_regions_and_centres() {
 #[ignore = "diagnosis: error budget of the clean category"]
 fn diagnose_clean_error_sources() {
     use drillvision::sim::{reference_case_spec, NoiseConfig, TextureConfig};
-    let variants: [(&str, fn(&mut drillvision::sim::CaseSpec)); 5] = [
+    type Variant = (&'static str, fn(&mut drillvision::sim::CaseSpec));
+    let variants: [Variant; 5] = [
         ("default", |_| {}),
         ("no-noise", |c| c.imaging.noise = NoiseConfig::NONE),
         ("no-texture", |c| c.imaging.texture = TextureConfig::NONE),

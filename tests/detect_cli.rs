@@ -145,7 +145,14 @@ fn text_output_and_overlay() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{out:?}");
-    assert!(String::from_utf8_lossy(&out.stdout).contains("centre (200.3"));
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let u: f64 = text
+        .split("centre (")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!((u - 200.3).abs() < 0.02, "{text}");
     let img = image::open(&overlay).unwrap().into_rgb8();
     assert_eq!(img.dimensions(), (400, 300));
     // The centre cross is green, a point of the ellipse red.

@@ -12,6 +12,9 @@
 //!
 //! The start is the direct least-squares fit of [`super::conic`] unless one is given.
 
+// Index loops are the clearest form of the 5x5 Cholesky and normal-equation updates.
+#![allow(clippy::needless_range_loop)]
+
 use super::conic::{fit_ellipse_direct, ConicError};
 use super::ellipse::Ellipse;
 
