@@ -329,9 +329,11 @@ fn a_simulator_stopped_mid_stream_ends_in_disconnected_within_bounded_time() {
         match cam.grab() {
             Ok(_) => continue,
             Err(e) => {
-                // Bound: frame timeout + one control exchange (Aravis: ~3.5 s of GVCP retries).
+                // Bound: frame timeout + one control exchange. Aravis's GVCP retries take
+                // ~3.5-4.5 s on an idle machine, up to ~7 s measured under full CPU load;
+                // the tolerance leaves room for a loaded CI machine.
                 assert!(
-                    g.elapsed() < Duration::from_millis(1000 + 6000),
+                    g.elapsed() < Duration::from_millis(1000 + 12_000),
                     "grab took {:?}",
                     g.elapsed()
                 );
