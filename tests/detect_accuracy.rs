@@ -25,7 +25,16 @@ fn stats(errs: &[Option<f64>]) -> Stats {
 }
 
 fn sweep(seeds: std::ops::Range<u64>, methods: &[Method]) -> Vec<(Category, Method, Stats)> {
-    let cfg = DetectorConfig::default();
+    // SWEEP_PASSES=n runs the sweep with n sub-pixel passes (default configuration otherwise).
+    let passes = std::env::var("SWEEP_PASSES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2);
+    let cfg = DetectorConfig::new(drillvision::detect::DetectorParams {
+        subpixel_passes: passes,
+        ..Default::default()
+    })
+    .expect("valid configuration");
     let mut out = Vec::new();
     for cat in Category::ALL {
         let cases: Vec<_> = seeds

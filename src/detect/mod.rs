@@ -219,6 +219,9 @@ pub struct DetectorParams {
     pub subpixel_search_px: f64,
     /// Half-width of the edge centroid window on a profile (px, default 2.5). > 0.
     pub subpixel_window_px: f64,
+    /// Sub-pixel passes: edges along the normals of the snake's ellipse, then of the previous
+    /// pass's fit (default 2). 1..=4.
+    pub subpixel_passes: usize,
     /// Tukey constant of the robust fit in robust standard deviations (default 4.685).
     pub tukey_c: f64,
     /// Smallest grey-level range, as a fraction of full scale, for an image to be worth
@@ -250,6 +253,7 @@ impl Default for DetectorParams {
             subpixel_spacing_px: 1.0,
             subpixel_search_px: 5.0,
             subpixel_window_px: 2.5,
+            subpixel_passes: 2,
             tukey_c: geometric::TUKEY_C,
             min_contrast: 0.04,
             several_ratio: 0.25,
@@ -357,6 +361,9 @@ impl DetectorConfig {
                 p.subpixel_search_px,
                 "must be finite, larger than subpixel_window_px and <= 50",
             ));
+        }
+        if !(1..=4).contains(&p.subpixel_passes) {
+            return Err(bad("subpixel_passes", p.subpixel_passes, "must be 1..=4"));
         }
         if !(pos(p.tukey_c) && p.tukey_c >= 1.0) {
             return Err(bad("tukey_c", p.tukey_c, "must be finite and >= 1"));
@@ -481,10 +488,17 @@ pub struct HoleCandidate {
 fn check_image(img: &GreyImage, cfg: &DetectorConfig) -> Result<(), DetectError> {
     let (mut lo, mut hi, mut sat) = (u16::MAX, 0u16, 0usize);
     let max = img.max_value();
-    for &x in img.pixels() {
-        lo = lo.min(x);
-        hi = hi.max(x);
-        sat += usize::from(x == max);
+    // Chunked so that the compiler vectorises the min, max and count.
+    for chunk in img.pixels().chunks(4096) {
+        let (mut l, mut h, mut s) = (u16::MAX, 0u16, 0u16);
+        for &x in chunk {
+            l = l.min(x);
+            h = h.max(x);
+            s += u16::from(x == max);
+        }
+        lo = lo.min(l);
+        hi = hi.max(h);
+        sat += usize::from(s);
     }
     let n = img.pixels().len();
     let percent = 100.0 * sat as f64 / n as f64;
@@ -766,7 +780,7 @@ fn refine_subpixel(
     };
     let mut e = start;
     let mut out = (start, f64::NAN, 0.0);
-    for pass in 0..2 {
+    for pass in 0..cfg.p.subpixel_passes {
         let search = if pass == 0 {
             cfg.p.subpixel_search_px
         } else {
