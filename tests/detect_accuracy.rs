@@ -271,3 +271,45 @@ fn diagnose_clean_error_sources() {
         }
     }
 }
+
+//= spec/detect.md#accuracy
+//= type=test
+//# The saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.05 px with
+//# burrs or dust and at most 0.02 px under heavy noise or extreme exposure.
+#[test]
+fn heavy_dust_and_burrs_break_least_squares_not_the_saliency_snake() {
+    // Paper Fig. 9: a dust flock and burrs on the edge. The simulator's presets are mild
+    // (least squares stays below 0.6 px); here larger blobs and longer burrs.
+    use drillvision::sim::reference_case_spec;
+    let cfg = DetectorConfig::default();
+    let (mut ls, mut sub) = (Vec::new(), Vec::new());
+    for seed in 300..304 {
+        let mut spec = reference_case_spec(Category::Dust, seed);
+        spec.disturbances.blob_count = 3;
+        spec.disturbances.blob_radius_px = 25.0;
+        spec.disturbances.fibre_count = 3;
+        spec.disturbances.burr_count = 5;
+        spec.disturbances.burr_height_px = 12.0;
+        let r = spec.render().expect("simulator case");
+        let t = r.holes[0].ellipse.centre;
+        let err = |m| {
+            detect::detect(&r.image, m, &cfg)
+                .ok()
+                .map(|d| d.center.distance(t).0)
+        };
+        ls.push(err(Method::LeastSquares));
+        sub.push(err(Method::SaliencySnakeSubpixel));
+    }
+    let (ls, sub) = (stats(&ls), stats(&sub));
+    eprintln!(
+        "heavy: LS rms {:.3} max {:.3} failed {}; sub-pixel rms {:.4} max {:.4}",
+        ls.rms, ls.max, ls.failed, sub.rms, sub.max
+    );
+    assert_eq!(sub.failed, 0);
+    assert!(sub.rms <= targets::DISTURBED_RMS, "{}", sub.rms);
+    assert!(
+        ls.failed > 0 || ls.max > targets::DETECTED,
+        "LS max {}",
+        ls.max
+    );
+}
