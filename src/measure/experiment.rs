@@ -629,7 +629,7 @@ impl ExperimentReport {
         ));
         s.push_str(&format!(
             "  camera TCP error: {:.4} mm (camera-TCP calibration, eq. 5) vs {:.4} mm (camera-CS \
-             calibration, eq. 4, of which Abbe z*eps = {:.4} mm)\n\n",
+             calibration, eq. 4; its Abbe term z*eps alone is {:.4} mm)\n\n",
             c.tcp_error_mm, c.conventional_tcp_error_mm, c.conventional_abbe_mm
         ));
         s.push_str(
