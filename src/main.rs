@@ -44,6 +44,19 @@ enum Command {
     SimulateCamera(cli::simulate_camera::SimulateCameraArgs),
 }
 
+/// Rust ignores SIGPIPE, so printing to a pipe whose reader has gone (`drillvision ... | head`)
+/// makes `println!` panic. A command-line filter should instead end quietly, as `cat` does: the
+/// default action of SIGPIPE terminates the process. Network I/O (GigE Vision is UDP) never
+/// raises SIGPIPE, and every output file is written atomically, so nothing is left half-written.
+fn restore_default_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called once at the start of main, before any thread exists; SIG_DFL is a valid
+    // disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 /// Runs one subcommand. Each arm delegates to its module's `run`.
 fn run(command: Command) -> Result<ExitCode, cli::CliError> {
     match command {
@@ -63,6 +76,7 @@ fn run(command: Command) -> Result<ExitCode, cli::CliError> {
 }
 
 fn main() -> ExitCode {
+    restore_default_sigpipe();
     let cli = Cli::parse();
     match run(cli.command) {
         Ok(code) => code,
