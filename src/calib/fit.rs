@@ -10,61 +10,24 @@
 //! v_j = (y0 + sin(alpha) X_j + cos(alpha) Y_j) / k_y
 //! ```
 //!
-//! The 18 pixel residuals are minimised by Gauss-Newton, started from the closed-form affine
-//! fit. Unlike eqs. (12)-(13), whose `k_x = Δx/Δu` grows as `1/cos(alpha)`, this estimate has no
-//! bias in alpha. The covariance is `s² (JᵀJ)⁻¹` with the unbiased residual variance
-//! `s² = RSS / (18 - 5)` (px²).
+//! The 18 pixel residuals are minimised by the equations module's Gauss-Newton estimator
+//! ([`crate::equations::board_fit::fit_board_holes`], one implementation for the crate), on the
+//! board's as-built hole positions and started from the closed-form affine fit below, which
+//! needs no nominal grid. Unlike eqs. (12)-(13), whose `k_x = Δx/Δu` grows as `1/cos(alpha)`,
+//! this estimate has no bias in alpha. The covariance is `s² (JᵀJ)⁻¹` with the unbiased
+//! residual variance `s² = RSS / (18 - 5)` (px²).
 
+use crate::equations::board_fit::fit_board_holes;
+use crate::equations::{BoardHoleCentres, BoardParameters, EquationError};
 use crate::units::{Millimetres, MmPerPixel, PixelPoint, PlanePoint, Radians};
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use super::CalibError;
 
-/// The five parameters of the board calibration.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct CameraParameters {
-    /// Scale along u, mm per pixel.
-    pub kx: MmPerPixel,
-    /// Scale along v, mm per pixel.
-    pub ky: MmPerPixel,
-    /// Rotation of frame I relative to the camera TCP (eq. 7), rad.
-    pub alpha: Radians,
-    /// X of the origin of frame I in the camera TCP frame (eq. 9), mm.
-    pub x0: Millimetres,
-    /// Y of the origin of frame I in the camera TCP frame (eq. 9), mm.
-    pub y0: Millimetres,
-}
-
-impl CameraParameters {
-    /// The pixel (relative to the image centre) at which the model puts board point `q` (frame I).
-    pub fn project(&self, q: PlanePoint) -> PixelPoint {
-        let (s, c) = self.alpha.value().sin_cos();
-        PixelPoint::new(
-            (self.x0.value() + c * q.x - s * q.y) / self.kx.value(),
-            (self.y0.value() + s * q.x + c * q.y) / self.ky.value(),
-        )
-    }
-
-    fn as_vector(&self) -> SVector<f64, 5> {
-        SVector::from([
-            self.kx.value(),
-            self.ky.value(),
-            self.alpha.value(),
-            self.x0.value(),
-            self.y0.value(),
-        ])
-    }
-
-    fn from_vector(p: &SVector<f64, 5>) -> Self {
-        Self {
-            kx: MmPerPixel(p[0]),
-            ky: MmPerPixel(p[1]),
-            alpha: Radians(p[2]),
-            x0: Millimetres(p[3]),
-            y0: Millimetres(p[4]),
-        }
-    }
-}
+/// The five parameters of the board calibration: the equations module's
+/// [`BoardParameters`] (k_x, k_y, alpha, x0, y0 of eqs. 7 and 9-13), under the name the
+/// calibration file and its users know.
+pub type CameraParameters = BoardParameters;
 
 /// The least-squares estimate and its uncertainty.
 #[derive(Clone, Debug)]
@@ -85,73 +48,26 @@ pub fn least_squares(
     uv: &[PixelPoint; 9],
     board: &[PlanePoint; 9],
 ) -> Result<LeastSquaresFit, CalibError> {
-    let mut p = affine_start(uv, board)?.as_vector();
-    let mut iterations = 0;
+    let start = affine_start(uv, board)?;
+    let degenerate = |e: EquationError| CalibError::Degenerate {
+        reason: e.to_string(),
+    };
+    let centres = BoardHoleCentres::new(*uv).map_err(degenerate)?;
     //= spec/calibration.md#least-squares-estimate
     //# The least-squares estimate MUST minimise the sum of squared pixel residuals of all nine
     //# hole centres over k_x, k_y, alpha, x0 and y0 together.
-    for _ in 0..50 {
-        iterations += 1;
-        let (jtj, jtr, _) = normal_equations(&p, uv, board);
-        let Some(step) = jtj.lu().solve(&jtr) else {
-            return Err(CalibError::Degenerate {
-                reason: "the normal equations are singular".into(),
-            });
-        };
-        p -= step;
-        let scale = p.abs().max().max(1e-12);
-        if step.abs().max() <= 1e-15 * scale.max(1.0) {
-            break;
-        }
-    }
-    let (jtj, _, rss) = normal_equations(&p, uv, board);
-    let dof = 18.0 - 5.0;
-    let s2 = rss / dof;
-    let Some(inv) = jtj.try_inverse() else {
-        return Err(CalibError::Degenerate {
-            reason: "the information matrix is singular".into(),
-        });
-    };
     //= spec/calibration.md#least-squares-estimate
     //# The covariance of the estimate MUST be the unbiased residual variance RSS/(18-5) times
     //# the inverse of the Gauss-Newton information matrix JᵀJ at the solution.
-    let cov = inv * s2;
-    let params = CameraParameters::from_vector(&p);
-    if !(params.kx.value() > 0.0 && params.ky.value() > 0.0 && p.iter().all(|x| x.is_finite())) {
-        return Err(CalibError::Degenerate {
-            reason: format!("the fit gave non-physical scales {params:?}"),
-        });
-    }
+    // Both are the equations module's estimator (`spec/eq13.md#least-squares-alternative`),
+    // here on the board's as-built hole positions and from a start that needs no nominal grid.
+    let fit = fit_board_holes(&centres, board, &start).map_err(degenerate)?;
     Ok(LeastSquaresFit {
-        params,
-        covariance: std::array::from_fn(|r| std::array::from_fn(|c| cov[(r, c)])),
-        sigma_px: s2.sqrt(),
-        iterations,
+        params: fit.parameters,
+        covariance: fit.covariance,
+        sigma_px: fit.sigma_px.0,
+        iterations: fit.iterations,
     })
-}
-
-/// JᵀJ, Jᵀr and the residual sum of squares at `p` (residual = model - measured).
-fn normal_equations(
-    p: &SVector<f64, 5>,
-    uv: &[PixelPoint; 9],
-    board: &[PlanePoint; 9],
-) -> (SMatrix<f64, 5, 5>, SVector<f64, 5>, f64) {
-    let (kx, ky, a, x0, y0) = (p[0], p[1], p[2], p[3], p[4]);
-    let (s, c) = a.sin_cos();
-    let mut jtj = SMatrix::<f64, 5, 5>::zeros();
-    let mut jtr = SVector::<f64, 5>::zeros();
-    let mut rss = 0.0;
-    for (m, q) in uv.iter().zip(board) {
-        let u = (x0 + c * q.x - s * q.y) / kx;
-        let v = (y0 + s * q.x + c * q.y) / ky;
-        let ju = SVector::<f64, 5>::from([-u / kx, 0.0, (-s * q.x - c * q.y) / kx, 1.0 / kx, 0.0]);
-        let jv = SVector::<f64, 5>::from([0.0, -v / ky, (c * q.x - s * q.y) / ky, 0.0, 1.0 / ky]);
-        let (ru, rv) = (u - m.u, v - m.v);
-        jtj += ju * ju.transpose() + jv * jv.transpose();
-        jtr += ju * ru + jv * rv;
-        rss += ru * ru + rv * rv;
-    }
-    (jtj, jtr, rss)
 }
 
 /// Closed-form start: the affine map board -> pixel by linear least squares, then its nearest

@@ -11,7 +11,7 @@
 //! See `spec/eq13.md#least-squares-alternative`.
 
 use super::{paper_calibration, BoardHoleCentres, BoardParameters, BoardPitch, EquationError};
-use crate::units::{Millimetres, MmPerPixel, PixelPoint, Pixels, Radians};
+use crate::units::{Millimetres, MmPerPixel, PixelPoint, Pixels, PlanePoint, Radians};
 use faer::linalg::solvers::DenseSolveCore;
 use faer::prelude::*;
 use faer::{Mat, Side};
@@ -59,13 +59,13 @@ fn params_from(v: &[f64; 5]) -> BoardParameters {
 }
 
 /// Model pixels and the 18x5 Jacobian (rows u1, v1, u2, v2, ...).
-fn model_and_jacobian(p: &[f64; 5], pitch: &BoardPitch) -> ([f64; 18], Mat<f64>) {
+fn model_and_jacobian(p: &[f64; 5], holes: &[PlanePoint; 9]) -> ([f64; 18], Mat<f64>) {
     let [kx, ky, a, x0, y0] = *p;
     let (s, c) = a.sin_cos();
     let mut m = [0.0; 18];
     let mut j = Mat::<f64>::zeros(18, 5);
     for n in 1..=9 {
-        let g = pitch.hole_in_intermediate(n).expect("1..=9");
+        let g = holes[n - 1];
         let px = x0 + c * g.x - s * g.y;
         let py = y0 + s * g.x + c * g.y;
         let (u, v) = (px / kx, py / ky);
@@ -100,7 +100,16 @@ fn to_array5(m: &Mat<f64>, scale: f64) -> [[f64; 5]; 5] {
     out
 }
 
-/// Fits the five parameters to the nine centres (px from the image centre).
+/// The nine hole positions of the nominal grid in frame I (hole 1 first).
+fn nominal_holes(pitch: &BoardPitch) -> [PlanePoint; 9] {
+    std::array::from_fn(|i| {
+        pitch
+            .hole_in_intermediate(i + 1)
+            .expect("hole index in 1..=9")
+    })
+}
+
+/// Fits the five parameters to the nine centres (px from the image centre) of the nominal grid.
 ///
 /// Errors: a degenerate grid (from the eqs. (9)-(13) start, naming the pair), a bad pitch, or a
 /// fit that does not converge in 100 iterations.
@@ -112,13 +121,29 @@ pub fn fit_board(
     //# The least-squares estimator SHOULD recover the generating parameters from exact centres for
     //# every alpha, without the sec(alpha) bias of equations (12)-(13).
     let start = paper_calibration(centres, pitch)?.parameters;
+    fit_board_holes(centres, &nominal_holes(pitch), &start)
+}
+
+/// Fits the five parameters to the nine centres (px from the image centre) of holes at the
+/// given positions in frame I (hole 1 first), e.g. a board's as-built coordinates, by
+/// Gauss-Newton from `start`. The calibration module ([`crate::calib`]) uses this with a
+/// closed-form start that needs no nominal grid. Errors as [`fit_board`].
+pub fn fit_board_holes(
+    centres: &BoardHoleCentres,
+    holes: &[PlanePoint; 9],
+    start: &BoardParameters,
+) -> Result<BoardFit, EquationError> {
+    for q in holes {
+        super::finite(q.x, "hole x in frame I")?;
+        super::finite(q.y, "hole y in frame I")?;
+    }
     let obs: Vec<f64> = centres.as_array().iter().flat_map(|c| [c.u, c.v]).collect();
-    let mut p = params_vec(&start);
+    let mut p = params_vec(start);
     let mut iterations = 0;
     let mut converged = false;
     while iterations < 100 {
         iterations += 1;
-        let (m, j) = model_and_jacobian(&p, pitch);
+        let (m, j) = model_and_jacobian(&p, holes);
         // r = observed - model; solve J dp = r in the least-squares sense.
         let r = Mat::<f64>::from_fn(18, 1, |i, _| obs[i] - m[i]);
         let dp = j.qr().solve_lstsq(&r);
@@ -147,7 +172,7 @@ pub fn fit_board(
             "no convergence in {iterations} Gauss-Newton iterations"
         )));
     }
-    let (m, j) = model_and_jacobian(&p, pitch);
+    let (m, j) = model_and_jacobian(&p, holes);
     let mut residuals = [PixelPoint::default(); 9];
     let mut rss = 0.0;
     for (n, res) in residuals.iter_mut().enumerate() {
@@ -180,6 +205,6 @@ pub fn covariance_for_noise(
     params.weak_perspective()?;
     BoardPitch::new(pitch.x, pitch.y)?;
     super::finite(sigma.0, "pixel noise sigma")?;
-    let (_, j) = model_and_jacobian(&params_vec(params), pitch);
+    let (_, j) = model_and_jacobian(&params_vec(params), &nominal_holes(pitch));
     Ok(to_array5(&inverse_normal(&j)?, sigma.0 * sigma.0))
 }

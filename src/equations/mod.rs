@@ -254,6 +254,18 @@ impl BoardParameters {
         eq08_hand_eye::hand_eye(self.alpha, self.origin(), l)
     }
 
+    /// The pixel (relative to the image centre) at which these parameters image the board
+    /// point `q` of frame I under weak perspective (eqs. 3 and 7):
+    /// `((x0 + cos(alpha) q_x - sin(alpha) q_y) / k_x, (y0 + sin(alpha) q_x + cos(alpha) q_y) / k_y)`.
+    /// Used for as-built hole positions that are off the nominal grid.
+    pub fn project(&self, q: PlanePoint) -> PixelPoint {
+        let (s, c) = self.alpha.0.sin_cos();
+        PixelPoint::new(
+            (self.x0.0 + c * q.x - s * q.y) / self.kx.0,
+            (self.y0.0 + s * q.x + c * q.y) / self.ky.0,
+        )
+    }
+
     /// The nine hole centres these parameters produce under weak perspective (the forward model
     /// of the module docs): hole `n` at `(p_x / k_x, p_y / k_y)` px from the image centre with
     /// `p = (x0, y0) + R(alpha) g_n`. Errors if a parameter is not finite or a scale not > 0.
