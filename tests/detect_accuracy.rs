@@ -91,11 +91,11 @@ mod targets {
     pub const SIM_CLEAN_RMS: f64 = 0.012;
 }
 
-//= spec/detect.md#accuracy
+//= spec/detector.md#accuracy
 //= type=test
 //# On the fixed seeded simulator set, the saliency-snake and saliency-snake-subpixel methods
 //# MUST detect every image of every category with a centre error below 0.5 px.
-//= spec/detect.md#accuracy
+//= spec/detector.md#accuracy
 //= type=test
 //# The saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.05 px with
 //# burrs or dust and at most 0.02 px under heavy noise or extreme exposure.
@@ -148,7 +148,7 @@ fn fixed_set_every_category_detected_within_targets() {
     );
 }
 
-//= spec/detect.md#accuracy
+//= spec/detector.md#accuracy
 //= type=test
 //# On clean images (noise about 2 grey levels, 1 px blur, no texture) the
 //# saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.005 px.
@@ -193,7 +193,7 @@ fn sixteen_bit_frames_are_detected() {
     );
 }
 
-//= spec/detect.md#api
+//= spec/detector.md#api
 //= type=test
 //# `find_hole_regions` MUST return one region per hole-like salient blob that does not touch the
 //# image border.
@@ -272,7 +272,7 @@ fn diagnose_clean_error_sources() {
     }
 }
 
-//= spec/detect.md#accuracy
+//= spec/detector.md#accuracy
 //= type=test
 //# The saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.05 px with
 //# burrs or dust and at most 0.02 px under heavy noise or extreme exposure.

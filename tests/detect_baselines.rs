@@ -8,7 +8,7 @@ mod detect_common;
 use detect_common::{centre_error, discs};
 use drillvision::detect::{self, hough, DetectorConfig, Ellipse, Method};
 
-//= spec/detect.md#baselines
+//= spec/detector.md#baselines
 //= type=test
 //# The least-squares baseline MUST threshold the full-resolution image with Otsu's method and
 //# fit the contour of the largest region by the direct fit.
@@ -46,7 +46,7 @@ fn boundary(e: &Ellipse, n: usize) -> Vec<[f64; 2]> {
         .collect()
 }
 
-//= spec/detect.md#baselines
+//= spec/detector.md#baselines
 //= type=test
 //# The Hough baseline MUST take every pair of edge points as the ends of a major axis and vote
 //# the semi-minor axis of the third points in a one-dimensional accumulator (Xie & Ji 2002).

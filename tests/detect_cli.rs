@@ -28,12 +28,12 @@ fn write_images(
     (good, black, junk)
 }
 
-//= spec/detect.md#cli
+//= spec/detector.md#cli
 //= type=test
 //# With `--format json`, `drillvision detect` MUST print, for each image, one line holding a JSON
 //# object with exactly the keys `image`, `method`, `center_px`, `semi_axes_px`, `angle_rad`,
 //# `rms_px`, `elapsed_ms`, or exactly the keys `image` and `error`.
-//= spec/detect.md#cli
+//= spec/detector.md#cli
 //= type=test
 //# When any image fails, `drillvision detect` MUST exit with a non-zero status after processing
 //# all images.

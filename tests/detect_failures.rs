@@ -28,7 +28,7 @@ fn truncated_file_and_zero_size_are_image_errors() {
     ));
 }
 
-//= spec/detect.md#failures
+//= spec/detector.md#failures
 //= type=test
 //# An image whose grey levels span less than `min_contrast` of full scale MUST be rejected as
 //# empty, and one whose pixels are all at full scale as saturated.
@@ -57,7 +57,7 @@ fn black_blank_and_white_images_are_rejected() {
     ));
 }
 
-//= spec/detect.md#failures
+//= spec/detector.md#failures
 //= type=test
 //# An image with no salient region of at least `min_radius_px` MUST be reported as having no
 //# hole.
@@ -88,7 +88,7 @@ fn surface_without_hole_is_no_hole() {
     assert!(detect::find_hole_regions(&dot, &cfg()).unwrap().is_empty());
 }
 
-//= spec/detect.md#failures
+//= spec/detector.md#failures
 //= type=test
 //# When a second hole-like region of at least `several_ratio` of the largest one's area is
 //# present, `detect` MUST fail with "several candidates".
@@ -108,7 +108,7 @@ fn two_holes_are_several_candidates() {
     assert!(centre_error(&d, &a) < 0.05, "{d:?}");
 }
 
-//= spec/detect.md#failures
+//= spec/detector.md#failures
 //= type=test
 //# A hole whose fitted ellipse reaches the border of the image or region MUST be reported as cut
 //# by the border, not fitted.
@@ -169,10 +169,10 @@ fn bad_regions_are_errors() {
     }
 }
 
-//= spec/detect.md#api
+//= spec/detector.md#api
 //= type=test
 //# `detect_in_region` MUST report its result in full-image pixel coordinates.
-//= spec/detect.md#api
+//= spec/detector.md#api
 //= type=test
 //# `find_hole_regions` MUST return one region per hole-like salient blob that does not touch the
 //# image border.

@@ -24,7 +24,7 @@ fn on_ellipse(e: &Ellipse, n: usize) -> Vec<[f64; 2]> {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
-    //= spec/detect.md#conic-fit
+    //= spec/detector.md#conic-fit
     //= type=test
     //# The direct fit MUST return a real ellipse or an error; it MUST NOT return a hyperbola, a
     //# parabola, an imaginary ellipse or an ellipse more than 20 times larger than the spread of the
@@ -45,7 +45,7 @@ proptest! {
         prop_assert!(4.0 * k[0] * k[2] - k[1] * k[1] > 0.0);
     }
 
-    //= spec/detect.md#conic-fit
+    //= spec/detector.md#conic-fit
     //= type=test
     //# The direct fit MUST return a real ellipse or an error; it MUST NOT return a hyperbola, a
     //# parabola, an imaginary ellipse or an ellipse more than 20 times larger than the spread of the
@@ -63,7 +63,7 @@ proptest! {
     }
 }
 
-//= spec/detect.md#conic-fit
+//= spec/detector.md#conic-fit
 //= type=test
 //# Points on an exact circle or a near-circle (axis ratio within 1e-12 of 1) MUST be fitted to
 //# within 1e-6 px of the true centre and semi-axes.
@@ -100,7 +100,7 @@ fn near_circular_point_sets_fit_exactly() {
     );
 }
 
-//= spec/detect.md#conic-fit
+//= spec/detector.md#conic-fit
 //= type=test
 //# Fewer than six points, a non-finite coordinate, and collinear or coincident points MUST be
 //# errors.
@@ -134,7 +134,7 @@ fn degenerate_point_sets_are_errors() {
     assert!(fit_ellipse_robust(&line, None, &RobustOptions::default()).is_err());
 }
 
-//= spec/detect.md#saliency
+//= spec/detector.md#saliency
 //= type=test
 //# The saliency map MUST be normalised to integers 0..=255 and thresholded with the fixed
 //# threshold `T_s`.
@@ -166,7 +166,7 @@ fn otsu_threshold_separates_hole_and_surface() {
     assert!((60..190).contains(&t), "{t}");
 }
 
-//= spec/detect.md#contours
+//= spec/detector.md#contours
 //= type=test
 //# Contours MUST be found by Suzuki-Abe border following on the binary image surrounded by
 //# background, so that regions touching the image edge keep their borders.
@@ -195,7 +195,7 @@ fn contours_of_a_hand_checked_image() {
     assert_eq!(cs[1].points, vec![[4, 1], [3, 2], [4, 3], [5, 2]]);
 }
 
-//= spec/detect.md#voting
+//= spec/detector.md#voting
 //= type=test
 //# The voting MUST draw six contour points at random from a generator seeded by the
 //# configuration's `seed`, fit an ellipse to them, count the contour points within `eps_d` of it,
@@ -225,7 +225,7 @@ fn six_point_voting_rejects_clutter() {
     assert!((direct.cu - truth.cu).hypot(direct.cv - truth.cv) > 1.0);
 }
 
-//= spec/detect.md#voting
+//= spec/detector.md#voting
 //= type=test
 //# The same image, configuration and seed MUST give the same detection bit for bit.
 #[test]
@@ -247,7 +247,7 @@ fn detection_is_deterministic_for_a_seed() {
     assert!(centre_error(&c, &truth) < 0.05);
 }
 
-//= spec/detect.md#snake
+//= spec/detector.md#snake
 //= type=test
 //# The snake MUST start from the voted ellipse discretised on the full-resolution image and stop
 //# when fewer than `eps_n` points moved in an iteration.
@@ -289,7 +289,7 @@ fn snake_converges_to_the_edge_and_stops_by_eps_n() {
     assert!(once.converged);
 }
 
-//= spec/detect.md#sub-pixel-refinement
+//= spec/detector.md#sub-pixel-refinement
 //= type=test
 //# Edge points MUST be located along the ellipse normals from the grey-level profile, and the
 //# final ellipse MUST be a robust geometric fit that gives zero weight to points farther than
@@ -329,7 +329,7 @@ fn subpixel_edges_match_the_analytic_edge_and_outliers_get_no_weight() {
     );
 }
 
-//= spec/detect.md#configuration
+//= spec/detector.md#configuration
 //= type=test
 //# Every parameter MUST be validated when the configuration is built, and a value out of range
 //# MUST be an error that names the field.
@@ -464,7 +464,7 @@ fn configuration_is_validated_and_names_the_field() {
     }
 }
 
-//= spec/detect.md#coordinates
+//= spec/detector.md#coordinates
 //= type=test
 //# A stage that works on the image downsampled by the factor `f` MUST map downsampled pixel `i`
 //# to the full-resolution coordinate `f i + (f - 1) / 2`, the centre of the block it averages.
@@ -485,7 +485,7 @@ fn every_downsampling_factor_gives_the_same_centre() {
     }
 }
 
-//= spec/detect.md#coordinates
+//= spec/detector.md#coordinates
 //= type=test
 //# The detector MUST report the centre of the fitted image ellipse in full-image pixels, without
 //# any perspective correction.

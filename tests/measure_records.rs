@@ -21,7 +21,7 @@ fn record(id: u32) -> Record {
     }
 }
 
-//= spec/records.md#content
+//= spec/xml-record.md#content
 //= type=test
 //# Every record MUST hold the hole id, name, nominal position, the deviation at the camera TCP and
 //# in the world frame, the method, the number of iterations, the residual, the calibration
@@ -35,7 +35,7 @@ fn records_schema_snapshot() {
     insta::assert_snapshot!(r.to_xml().unwrap());
 }
 
-//= spec/records.md#content
+//= spec/xml-record.md#content
 //= type=test
 //# Reading a file that was written MUST give back the same records.
 #[test]
@@ -51,7 +51,7 @@ fn records_round_trip_bit_for_bit() {
     assert_eq!(names.len(), 1, "temporary files left: {names:?}");
 }
 
-//= spec/records.md#content
+//= spec/xml-record.md#content
 //= type=test
 //# A record with a non-finite number MUST be refused before anything is written.
 #[test]
@@ -64,7 +64,7 @@ fn non_finite_record_is_refused_and_nothing_written() {
     assert!(!path.exists());
 }
 
-//= spec/records.md#writing
+//= spec/xml-record.md#writing
 //= type=test
 //# An existing file that is not a valid records file MUST be left untouched and the append
 //# MUST fail with an error naming the file.
@@ -79,7 +79,7 @@ fn corrupt_records_file_is_left_untouched() {
     assert_eq!(std::fs::read_to_string(&path).unwrap(), half);
 }
 
-//= spec/records.md#writing
+//= spec/xml-record.md#writing
 //= type=test
 //# Appending a record MUST write the complete new file to a temporary file in the same
 //# folder and rename it over the old one, so that the file is never half-written.

@@ -10,7 +10,7 @@ fn clean_frames_give_subpixel_noise_and_a_parsable_budget_suggestion() {
     let s = detector_study(&[Category::Clean], 3, Method::SaliencySnakeSubpixel, 7, 2).unwrap();
     assert_eq!(s.len(), 1);
     assert_eq!(s[0].failures, 0, "{s:?}");
-    // The detector's clean-image accuracy is well below a pixel (spec/detect.md); the study
+    // The detector's clean-image accuracy is well below a pixel (spec/detector.md); the study
     // must see that, not a gross error.
     assert!(s[0].max_abs_px < 0.5, "{s:?}");
     // The suggested lines drop into the shipped budget in place of the detector inputs.

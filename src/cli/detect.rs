@@ -125,11 +125,11 @@ fn write_overlay(img: &GreyImage, d: &HoleDetection, path: &Path) -> Result<(), 
     drillvision::atomic_file::write(path, &bytes).map_err(|e| e.to_string())
 }
 
-//= spec/detect.md#cli
+//= spec/detector.md#cli
 //# With `--format json`, `drillvision detect` MUST print, for each image, one line holding a JSON
 //# object with exactly the keys `image`, `method`, `center_px`, `semi_axes_px`, `angle_rad`,
 //# `rms_px`, `elapsed_ms`, or exactly the keys `image` and `error`.
-//= spec/detect.md#cli
+//= spec/detector.md#cli
 //# When any image fails, `drillvision detect` MUST exit with a non-zero status after processing
 //# all images.
 /// Runs `detect` over the images.

@@ -65,7 +65,7 @@ pub enum ConicError {
 const MAX_AXIS_OVER_SPREAD: f64 = 20.0;
 
 /// Fits an ellipse to points `[u, v]` (px) by the direct least-squares method.
-//= spec/detect.md#conic-fit
+//= spec/detector.md#conic-fit
 //# The direct fit MUST return a real ellipse or an error; it MUST NOT return a hyperbola, a
 //# parabola, an imaginary ellipse or an ellipse more than 20 times larger than the spread of the
 //# points.
@@ -95,10 +95,10 @@ fn spread(points: &[[f64; 2]]) -> f64 {
 }
 
 /// The direct least-squares conic (ellipse-constrained) of the points, in image coordinates.
-//= spec/detect.md#conic-fit
+//= spec/detector.md#conic-fit
 //# Points on an exact circle or a near-circle (axis ratio within 1e-12 of 1) MUST be fitted to
 //# within 1e-6 px of the true centre and semi-axes.
-//= spec/detect.md#conic-fit
+//= spec/detector.md#conic-fit
 //# Fewer than six points, a non-finite coordinate, and collinear or coincident points MUST be
 //# errors.
 pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {

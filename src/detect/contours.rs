@@ -56,7 +56,7 @@ impl Contour {
 }
 
 /// All borders of the foreground (non-zero) regions of a binary image.
-//= spec/detect.md#contours
+//= spec/detector.md#contours
 //# Contours MUST be found by Suzuki-Abe border following on the binary image surrounded by
 //# background, so that regions touching the image edge keep their borders.
 pub fn find_contours(binary: &ByteImage) -> Vec<Contour> {

@@ -23,7 +23,7 @@ pub struct HoughResult {
 }
 
 /// Runs the transform on edge points; `None` when no pair reaches `min_votes`.
-//= spec/detect.md#baselines
+//= spec/detector.md#baselines
 //# The Hough baseline MUST take every pair of edge points as the ends of a major axis and vote
 //# the semi-minor axis of the third points in a one-dimensional accumulator (Xie & Ji 2002).
 pub fn detect(

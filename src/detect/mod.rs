@@ -12,7 +12,7 @@
 //! [`threshold`] (fixed `T_s`, Otsu), [`contours`] (Suzuki-Abe), [`conic`] (direct
 //! least-squares ellipse fit), [`geometric`] (robust geometric fit), [`voting`] (six-point
 //! voting), [`snake`] (greedy snake), [`subpixel`] (edges along normals), [`hough`] (Xie-Ji).
-//! The pipelines that chain them live here. Specification: `spec/detect.md`.
+//! The pipelines that chain them live here. Specification: `spec/detector.md`.
 //!
 //! Coordinates: DESIGN.md (u right, v down, (0, 0) the centre of the top-left pixel). The
 //! reported centre is the centre of the *image ellipse*; no perspective correction is applied.
@@ -278,7 +278,7 @@ fn bad(field: &'static str, value: impl fmt::Display, reason: &'static str) -> D
 
 impl DetectorConfig {
     /// Validates the parameters.
-    //= spec/detect.md#configuration
+    //= spec/detector.md#configuration
     //# Every parameter MUST be validated when the configuration is built, and a value out
     //# of range MUST be an error that names the field.
     pub fn new(p: DetectorParams) -> Result<Self, DetectError> {
@@ -448,7 +448,7 @@ impl HoleDetection {
         }
     }
 
-    //= spec/detect.md#coordinates
+    //= spec/detector.md#coordinates
     //# The detector MUST report the centre of the fitted image ellipse in full-image pixels, without
     //# any perspective correction.
     fn from_ellipse(e: Ellipse, rms: f64, inlier_fraction: f64, method: Method) -> Self {
@@ -482,7 +482,7 @@ pub struct HoleCandidate {
 }
 
 /// Checks that the image has contrast and is not saturated.
-//= spec/detect.md#failures
+//= spec/detector.md#failures
 //# An image whose grey levels span less than `min_contrast` of full scale MUST be
 //# rejected as empty, and one whose pixels are all at full scale as saturated.
 fn check_image(img: &GreyImage, cfg: &DetectorConfig) -> Result<(), DetectError> {
@@ -530,7 +530,7 @@ struct Stage1 {
     blobs: Vec<Blob>,
 }
 
-//= spec/detect.md#coordinates
+//= spec/detector.md#coordinates
 //# A stage that works on the image downsampled by the factor `f` MUST map downsampled pixel `i`
 //# to the full-resolution coordinate `f i + (f - 1) / 2`, the centre of the block it averages.
 /// Maps a downsampled coordinate to full resolution: pixel i covers f i .. f i + f - 1.
@@ -604,7 +604,7 @@ fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
 
 fn stage1(img: &GreyImage, cfg: &DetectorConfig) -> Stage1 {
     let ds = saliency::downsample(img, cfg.p.downsample);
-    //= spec/detect.md#saliency
+    //= spec/detector.md#saliency
     //# The saliency map MUST be normalised to integers 0..=255 and thresholded with the
     //# fixed threshold `T_s`.
     let map = saliency::frequency_tuned(&ds);
@@ -645,7 +645,7 @@ fn single_blob<'a>(
             .iter()
             .find(|b| !b.touches_border && b.fit.is_some())
     });
-    //= spec/detect.md#failures
+    //= spec/detector.md#failures
     //# A hole whose fitted ellipse reaches the border of the image or region MUST be
     //# reported as cut by the border, not fitted.
     let cut = s1
@@ -659,7 +659,7 @@ fn single_blob<'a>(
             v: v + origin[1],
         });
     }
-    //= spec/detect.md#failures
+    //= spec/detector.md#failures
     //# An image with no salient region of at least `min_radius_px` MUST be reported as having no
     //# hole.
     let Some(first) = chosen else {
@@ -670,7 +670,7 @@ fn single_blob<'a>(
             ),
         });
     };
-    //= spec/detect.md#failures
+    //= spec/detector.md#failures
     //# When a second hole-like region of at least `several_ratio` of the largest one's area
     //# is present, `detect` MUST fail with "several candidates".
     let count = s1
@@ -685,7 +685,7 @@ fn single_blob<'a>(
 }
 
 /// Fails when the ellipse reaches within one pixel of the image edge.
-//= spec/detect.md#failures
+//= spec/detector.md#failures
 //# A hole whose fitted ellipse reaches the border of the image or region MUST be
 //# reported as cut by the border, not fitted.
 fn check_border(e: &Ellipse, w: usize, h: usize, origin: [f64; 2]) -> Result<(), DetectError> {
@@ -732,11 +732,11 @@ fn saliency_snake(
     let blob = single_blob(&s1, cfg, origin)?;
     let f = cfg.p.downsample;
     let pts = blob.contour.points_f64();
-    //= spec/detect.md#voting
+    //= spec/detector.md#voting
     //# The voting MUST draw six contour points at random from a generator seeded by the
     //# configuration's `seed`, fit an ellipse to them, count the contour points within
     //# `eps_d` of it, and keep the most-voted of `M` candidates.
-    //= spec/detect.md#voting
+    //= spec/detector.md#voting
     //# The same image, configuration and seed MUST give the same detection bit for bit.
     let v = voting::vote(
         &pts,
@@ -751,7 +751,7 @@ fn saliency_snake(
         .ellipse
         .scaled(f as f64, [(f as f64 - 1.0) / 2.0, (f as f64 - 1.0) / 2.0]);
     check_border(&init, img.width(), img.height(), origin)?;
-    //= spec/detect.md#snake
+    //= spec/detector.md#snake
     //# The snake MUST start from the voted ellipse discretised on the full-resolution
     //# image and stop when fewer than `eps_n` points moved in an iteration.
     let s = snake::evolve(img, &init, &cfg.snake_params());
@@ -765,7 +765,7 @@ fn saliency_snake(
 }
 
 /// Sub-pixel refinement from an ellipse near the edge.
-//= spec/detect.md#sub-pixel-refinement
+//= spec/detector.md#sub-pixel-refinement
 //# Edge points MUST be located along the ellipse normals from the grey-level profile, and the
 //# final ellipse MUST be a robust geometric fit that gives zero weight to points farther than
 //# `tukey_c` robust standard deviations from it.
@@ -825,7 +825,7 @@ fn otsu_binary(values: &[u8], width: usize, height: usize) -> Option<ByteImage> 
     })
 }
 
-//= spec/detect.md#baselines
+//= spec/detector.md#baselines
 //# The least-squares baseline MUST threshold the full-resolution image with Otsu's method and
 //# fit the contour of the largest region by the direct fit.
 fn least_squares(
@@ -953,13 +953,13 @@ fn detect_impl(
             let (e, rms, frac) = saliency_snake(img, cfg, origin)?;
             Ok(HoleDetection::from_ellipse(e, rms, frac, method))
         }
-        //= spec/detect.md#accuracy
+        //= spec/detector.md#accuracy
         //# On the fixed seeded simulator set, the saliency-snake and saliency-snake-subpixel methods
         //# MUST detect every image of every category with a centre error below 0.5 px.
-        //= spec/detect.md#accuracy
+        //= spec/detector.md#accuracy
         //# On clean images (noise about 2 grey levels, 1 px blur, no texture) the
         //# saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.005 px.
-        //= spec/detect.md#accuracy
+        //= spec/detector.md#accuracy
         //# The saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.05 px with
         //# burrs or dust and at most 0.02 px under heavy noise or extreme exposure.
         Method::SaliencySnakeSubpixel => {
@@ -1010,7 +1010,7 @@ fn crop(img: &GreyImage, r: Region) -> Result<GreyImage, DetectError> {
 
 /// Detects the one hole inside a rectangular region of interest; the result is in
 /// full-image pixels. A hole cut by the region's border is [`DetectError::CutByBorder`].
-//= spec/detect.md#api
+//= spec/detector.md#api
 //# `detect_in_region` MUST report its result in full-image pixel coordinates.
 pub fn detect_in_region(
     img: &GreyImage,
@@ -1028,7 +1028,7 @@ pub fn detect_in_region(
 /// rounded to the approximate radius, then by u). Regions touching the image border are
 /// left out. Each region is the blob's bounding box grown by half the blob's radius plus
 /// 8 px (clipped to the image), so that [`detect_in_region`] sees the whole edge.
-//= spec/detect.md#api
+//= spec/detector.md#api
 //# `find_hole_regions` MUST return one region per hole-like salient blob that does not
 //# touch the image border.
 pub fn find_hole_regions(

@@ -11,7 +11,7 @@
 //! where spectral residual highlights only the region's edges and needs a coarse (64 px)
 //! image whose contours are too rough to vote ellipses on; (b) it is polarity-free (a dark
 //! hole on a bright surface and a bright hole on a dark one are both salient); (c) it costs
-//! O(N) with no FFT. See spec/detect.md, section "Saliency".
+//! O(N) with no FFT. See spec/detector.md, section "Saliency".
 //!
 //! The map is computed on the image box-downsampled by an integer factor `f` (the voting
 //! only needs the coarse shape; the snake and sub-pixel stages go back to full resolution).

@@ -1,6 +1,6 @@
 //! The XML measurement records (paper Section 2.2: "this deviation information is recorded in an
 //! XML file and used to modify the nominal robotic drilling positions by error compensation").
-//! The schema is in `spec/records.md`. Appending rewrites the whole file through a temporary
+//! The schema is in `spec/xml-record.md`. Appending rewrites the whole file through a temporary
 //! file and a rename, so a crash leaves the old complete file or the new complete file.
 
 use serde::{Deserialize, Serialize};
@@ -75,7 +75,7 @@ pub struct Xy {
 }
 
 /// One measurement of one reference hole.
-//= spec/records.md#content
+//= spec/xml-record.md#content
 //# Every record MUST hold the hole id, name, nominal position, the deviation at the camera TCP and
 //# in the world frame, the method, the number of iterations, the residual, the calibration
 //# identity, the timestamp and the software version.
@@ -131,7 +131,7 @@ impl Record {
             self.deviation_world.z_mm,
             self.residual_mm,
         ];
-        //= spec/records.md#content
+        //= spec/xml-record.md#content
         //# A record with a non-finite number MUST be refused before anything is written.
         if nums.iter().any(|v| !v.is_finite()) {
             return Err(RecordsError::InvalidRecord(format!(
@@ -188,7 +188,7 @@ impl Records {
     }
 
     /// Parses a records file's text.
-    //= spec/records.md#content
+    //= spec/xml-record.md#content
     //# Reading a file that was written MUST give back the same records.
     pub fn from_xml(text: &str) -> Result<Self, String> {
         let r: Records = quick_xml::de::from_str(text).map_err(|e| e.to_string())?;
@@ -242,10 +242,10 @@ pub fn append(path: impl AsRef<Path>, record: Record) -> Result<(), RecordsError
         Records::default()
     };
     all.records.push(record);
-    //= spec/records.md#writing
+    //= spec/xml-record.md#writing
     //# Appending a record MUST write the complete new file to a temporary file in the same
     //# folder and rename it over the old one, so that the file is never half-written.
-    //= spec/records.md#writing
+    //= spec/xml-record.md#writing
     //# An existing file that is not a valid records file MUST be left untouched and the append
     //# MUST fail with an error naming the file.
     all.save(path)
