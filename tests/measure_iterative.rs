@@ -7,7 +7,7 @@ use drillvision::camera::{Camera, CameraError, Frame};
 use drillvision::image::GreyImage;
 use drillvision::measure::{
     feature_search, measure_iterative, measure_once, IterativeConfig, Located, MeasureError,
-    SearchConfig,
+    Measurement, SearchConfig,
 };
 use drillvision::robot::{Pose, Robot, SimRobot, SimRobotConfig, TrueCamera};
 use nalgebra::Point3;
@@ -79,6 +79,35 @@ fn setup(hole_offset: (f64, f64)) -> (Point3<f64>, Pose, Pose) {
     (actual, t_w_b, t_b_d)
 }
 
+/// Runs the iterative measurement with `robot` on a blank camera, the hole located where the
+/// true camera sees `hole` from the robot's actual pose (a clone shares the robot's state).
+fn servo_on_true_hole(
+    c: &TrueCamera,
+    cal: &Calibration,
+    t_w_b: &Pose,
+    start: &Pose,
+    hole: Point3<f64>,
+    robot: &mut SimRobot,
+    cfg: &IterativeConfig,
+) -> Result<Measurement, MeasureError> {
+    let seen = robot.clone();
+    let mut locate = |_: &GreyImage| {
+        Ok(Some(Located {
+            centre: c.project_world(t_w_b, &seen.actual_pose(), hole).unwrap(),
+            rms_px: 0.0,
+        }))
+    };
+    measure_iterative(
+        &mut BlankCamera(1296, 966),
+        robot,
+        cal,
+        t_w_b,
+        start,
+        cfg,
+        &mut locate,
+    )
+}
+
 #[test]
 fn calibration_from_exact_centres_recovers_the_true_hand_eye() {
     let c = cam();
@@ -108,27 +137,17 @@ fn iterative_measurement_converges_within_four_images_to_the_robot_small_move_er
         start,
     )
     .unwrap();
-    let truth_robot = robot.clone();
     // What the hole's true deviation is in the camera TCP frame of the actual start pose:
     let truth = c.project_world(&t_w_b, &robot.actual_pose(), hole).unwrap();
     let truth_mm = cal.pixel_to_tcp(truth);
-    let mut locate = |_: &GreyImage| {
-        Ok(Some(Located {
-            centre: c
-                .project_world(&t_w_b, &truth_robot.actual_pose(), hole)
-                .unwrap(),
-            rms_px: 0.0,
-        }))
-    };
-    let mut camera = BlankCamera(1296, 966);
-    let m = measure_iterative(
-        &mut camera,
-        &mut robot,
+    let m = servo_on_true_hole(
+        &c,
         &cal,
         &t_w_b,
         &start,
+        hole,
+        &mut robot,
         &IterativeConfig::default(),
-        &mut locate,
     )
     .unwrap();
     assert!(
@@ -179,27 +198,11 @@ fn non_iterative_error_grows_off_centre_as_the_magnification_says() {
         );
         // and the iterative one is exact (the hole ends on the optical axis)
         let mut robot = SimRobot::new(quiet.clone(), start).unwrap();
-        let r3 = robot.clone();
-        let mut locate = |_: &GreyImage| {
-            Ok(Some(Located {
-                centre: c.project_world(&t_w_b, &r3.actual_pose(), hole).unwrap(),
-                rms_px: 0.0,
-            }))
-        };
         let cfg = IterativeConfig {
             safety_limit_mm: 10.0,
             ..IterativeConfig::default()
         };
-        let m = measure_iterative(
-            &mut camera,
-            &mut robot,
-            &cal,
-            &t_w_b,
-            &start,
-            &cfg,
-            &mut locate,
-        )
-        .unwrap();
+        let m = servo_on_true_hole(&c, &cal, &t_w_b, &start, hole, &mut robot, &cfg).unwrap();
         let err = (m.deviation_tcp.norm().value() - true_dev).abs();
         assert!(err < 0.025, "iterative error {err} mm: {:?}", m.history);
     }
@@ -250,23 +253,8 @@ fn a_robot_that_does_not_move_as_commanded_is_detected() {
     let (hole, t_w_b, start) = setup((1.0, 0.5));
     let mut robot = SimRobot::new(SimRobotConfig::default(), start).unwrap();
     robot.set_motion_scale(0.0); // stuck
-    let r2 = robot.clone();
-    let mut locate = |_: &GreyImage| {
-        Ok(Some(Located {
-            centre: c.project_world(&t_w_b, &r2.actual_pose(), hole).unwrap(),
-            rms_px: 0.0,
-        }))
-    };
-    let err = measure_iterative(
-        &mut BlankCamera(1296, 966),
-        &mut robot,
-        &cal,
-        &t_w_b,
-        &start,
-        &IterativeConfig::default(),
-        &mut locate,
-    )
-    .unwrap_err();
+    let cfg = IterativeConfig::default();
+    let err = servo_on_true_hole(&c, &cal, &t_w_b, &start, hole, &mut robot, &cfg).unwrap_err();
     assert!(
         matches!(err, MeasureError::RobotNotFollowing { .. }),
         "{err}"
@@ -284,23 +272,8 @@ fn a_robot_moving_the_wrong_way_makes_the_deviation_grow_and_stops() {
     let (hole, t_w_b, start) = setup((1.0, 0.5));
     let mut robot = SimRobot::new(SimRobotConfig::default(), start).unwrap();
     robot.set_motion_scale(3.0); // overshoots: the deviation doubles
-    let r2 = robot.clone();
-    let mut locate = |_: &GreyImage| {
-        Ok(Some(Located {
-            centre: c.project_world(&t_w_b, &r2.actual_pose(), hole).unwrap(),
-            rms_px: 0.0,
-        }))
-    };
-    let err = measure_iterative(
-        &mut BlankCamera(1296, 966),
-        &mut robot,
-        &cal,
-        &t_w_b,
-        &start,
-        &IterativeConfig::default(),
-        &mut locate,
-    )
-    .unwrap_err();
+    let cfg = IterativeConfig::default();
+    let err = servo_on_true_hole(&c, &cal, &t_w_b, &start, hole, &mut robot, &cfg).unwrap_err();
     assert!(matches!(err, MeasureError::DeviationGrows { .. }), "{err}");
     assert_eq!(robot.moves(), 1);
 }

@@ -34,7 +34,7 @@ pub type CameraParameters = BoardParameters;
 pub struct LeastSquaresFit {
     /// The estimate.
     pub params: CameraParameters,
-    /// Covariance of (k_x [mm/px], k_y [mm/px], alpha [rad], x0 [mm], y0 [mm]), row-major 5x5.
+    /// Covariance of (k_x in mm/px, k_y in mm/px, alpha in rad, x0 in mm, y0 in mm), row-major 5x5.
     pub covariance: [[f64; 5]; 5],
     /// Unbiased standard deviation of one pixel coordinate, `sqrt(RSS / 13)`, px.
     pub sigma_px: f64,

@@ -11,7 +11,7 @@
 //!   the start of the iteration),
 //! - `E_curv = |v_{i-1} - 2 v_i + v_{i+1}|^2`,
 //! - `E_image = -|grad I|` (box-difference gradient magnitude of half-width
-//!   [`GRADIENT_HALF_WIDTH`], see [`BoxGradient`]),
+//!   [`GRADIENT_HALF_WIDTH`], see `BoxGradient`),
 //!
 //! each term normalised over the neighbourhood as Williams & Shah prescribe (continuity and
 //! curvature divided by their largest value; image energy mapped to `(min - mag) /

@@ -283,7 +283,7 @@ pub fn detector_locator(
     }
 }
 
-/// Runs the experiment. Writes nothing; see [`write_outputs`].
+/// Runs the experiment. Writes nothing: the `experiment` command writes the files of `--out`.
 pub fn run(
     cfg: &ExperimentConfig,
 ) -> Result<(ExperimentReport, Calibration, GreyImage, records::Records), ExperimentError> {
