@@ -24,6 +24,7 @@
 //! error, never a silently wrong fit.
 
 use super::ellipse::{Conic, Ellipse};
+use super::sym3;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 /// Why a conic fit failed.
@@ -90,7 +91,7 @@ fn spread(points: &[[f64; 2]]) -> f64 {
         .fold((0.0, 0.0), |(a, b), p| (a + p[0] / n, b + p[1] / n));
     points
         .iter()
-        .map(|p| (p[0] - mu).hypot(p[1] - mv))
+        .map(|p| ((p[0] - mu).powi(2) + (p[1] - mv).powi(2)).sqrt())
         .fold(0.0, f64::max)
 }
 
@@ -121,7 +122,7 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
         .fold((0.0, 0.0), |(a, b), p| (a + p[0] / n, b + p[1] / n));
     let mean_dist = points
         .iter()
-        .map(|p| (p[0] - mu).hypot(p[1] - mv))
+        .map(|p| ((p[0] - mu).powi(2) + (p[1] - mv).powi(2)).sqrt())
         .sum::<f64>()
         / n;
     if !(mean_dist > 0.0) || mean_dist < 1e-9 * (mu.abs() + mv.abs() + 1.0) {
@@ -142,8 +143,8 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
         s3 += d2 * d2.transpose();
     }
     // S3 is the scatter of [x, y, 1]: singular exactly when the points are collinear.
-    let s3_eig = SymmetricEigen::new(s3);
-    let (s3_min, s3_max) = minmax(&s3_eig.eigenvalues);
+    let s3_eig = sym3::eigenvalues(&s3);
+    let (s3_min, s3_max) = (s3_eig[2], s3_eig[0]);
     if !(s3_min > 1e-10 * s3_max) {
         return Err(ConicError::Degenerate);
     }
@@ -153,13 +154,15 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
     let m = 0.5 * (m + m.transpose());
     let c1 = Matrix3::new(0.0, 0.0, 2.0, 0.0, -1.0, 0.0, 2.0, 0.0, 0.0);
 
-    let m_eig = SymmetricEigen::new(m);
-    let (m_min, m_max) = minmax(&m_eig.eigenvalues);
+    let m_values = sym3::eigenvalues(&m);
+    let (m_min, m_max) = (m_values[2], m_values[0]);
     if !(m_max > 0.0) {
         return Err(ConicError::Degenerate);
     }
     let a1 = if m_min <= 1e-13 * m_max {
-        // Exact conic through the points: the null vector of M.
+        // Exact conic through the points: the null vector of M (nalgebra's iterative solver:
+        // the null space may be more than one-dimensional).
+        let m_eig = SymmetricEigen::new(m);
         let k = (0..3)
             .min_by(|&i, &j| m_eig.eigenvalues[i].total_cmp(&m_eig.eigenvalues[j]))
             .unwrap_or(0);
@@ -174,14 +177,14 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
         let l_inv = l.try_inverse().ok_or(ConicError::Degenerate)?;
         let k = l_inv * c1 * l_inv.transpose();
         let k = 0.5 * (k + k.transpose());
-        let k_eig = SymmetricEigen::new(k);
-        let idx = (0..3)
-            .max_by(|&i, &j| k_eig.eigenvalues[i].total_cmp(&k_eig.eigenvalues[j]))
-            .unwrap_or(0);
-        if !(k_eig.eigenvalues[idx] > 0.0) {
+        // K has one positive and two negative eigenvalues (see the module docs), so the
+        // positive one is separated from the others by at least itself: its vector is
+        // well determined and the closed form applies.
+        let k_values = sym3::eigenvalues(&k);
+        if !(k_values[0] > 0.0) {
             return Err(ConicError::NotAnEllipse);
         }
-        let b: Vector3<f64> = k_eig.eigenvectors.column(idx).into_owned();
+        let b: Vector3<f64> = sym3::eigenvector(&k, k_values[0]).ok_or(ConicError::Degenerate)?;
         let lt_inv = l_inv.transpose();
         let a1 = lt_inv * b;
         if !(4.0 * a1[0] * a1[2] - a1[1] * a1[1] > 0.0) {
@@ -208,12 +211,6 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
         return Err(ConicError::Degenerate);
     }
     Ok(conic)
-}
-
-fn minmax(v: &Vector3<f64>) -> (f64, f64) {
-    let min = v.iter().cloned().fold(f64::INFINITY, f64::min);
-    let max = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    (min, max)
 }
 
 #[cfg(test)]

@@ -61,14 +61,19 @@ impl Contour {
 //# background, so that regions touching the image edge keep their borders.
 pub fn find_contours(binary: &ByteImage) -> Vec<Contour> {
     let (w, h) = (binary.width, binary.height);
-    let mut padded = GrayImage::new(w as u32 + 2, h as u32 + 2);
-    for v in 0..h {
-        for u in 0..w {
-            if binary.data[v * w + u] != 0 {
-                padded.put_pixel(u as u32 + 1, v as u32 + 1, image::Luma([255]));
-            }
+    let pw = w + 2;
+    let mut buf = vec![0u8; pw * (h + 2)];
+    for (out, row) in buf
+        .chunks_exact_mut(pw)
+        .skip(1)
+        .zip(binary.data.chunks_exact(w))
+    {
+        for (o, &x) in out[1..=w].iter_mut().zip(row) {
+            *o = if x != 0 { 255 } else { 0 };
         }
     }
+    let padded = GrayImage::from_raw(pw as u32, h as u32 + 2, buf)
+        .expect("buffer of (w + 2) x (h + 2) bytes");
     imageproc::contours::find_contours::<i32>(&padded)
         .into_iter()
         .map(|c| Contour {

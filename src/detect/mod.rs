@@ -28,6 +28,7 @@ pub mod hough;
 pub mod saliency;
 pub mod snake;
 pub mod subpixel;
+mod sym3;
 pub mod threshold;
 pub mod voting;
 
@@ -486,27 +487,26 @@ pub struct HoleCandidate {
 //# An image whose grey levels span less than `min_contrast` of full scale MUST be
 //# rejected as empty, and one whose pixels are all at full scale as saturated.
 fn check_image(img: &GreyImage, cfg: &DetectorConfig) -> Result<(), DetectError> {
-    let (mut lo, mut hi, mut sat) = (u16::MAX, 0u16, 0usize);
+    check_range(&saliency::GreyRange::of(img), img, cfg)
+}
+
+/// [`check_image`] from a grey range already gathered (by the downsampling pass).
+fn check_range(
+    r: &saliency::GreyRange,
+    img: &GreyImage,
+    cfg: &DetectorConfig,
+) -> Result<(), DetectError> {
     let max = img.max_value();
-    // Chunked so that the compiler vectorises the min, max and count.
-    for chunk in img.pixels().chunks(4096) {
-        let (mut l, mut h, mut s) = (u16::MAX, 0u16, 0u16);
-        for &x in chunk {
-            l = l.min(x);
-            h = h.max(x);
-            s += u16::from(x == max);
-        }
-        lo = lo.min(l);
-        hi = hi.max(h);
-        sat += usize::from(s);
-    }
     let n = img.pixels().len();
-    let percent = 100.0 * sat as f64 / n as f64;
+    let percent = 100.0 * r.at_full_scale as f64 / n as f64;
     if percent >= 99.9 {
         return Err(DetectError::Saturated { percent, max });
     }
-    if f64::from(hi - lo) < cfg.p.min_contrast * f64::from(max) {
-        return Err(DetectError::EmptyImage { min: lo, max: hi });
+    if f64::from(r.max - r.min) < cfg.p.min_contrast * f64::from(max) {
+        return Err(DetectError::EmptyImage {
+            min: r.min,
+            max: r.max,
+        });
     }
     Ok(())
 }
@@ -602,16 +602,19 @@ fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
     blobs
 }
 
-fn stage1(img: &GreyImage, cfg: &DetectorConfig) -> Stage1 {
-    let ds = saliency::downsample(img, cfg.p.downsample);
+/// Stage 1: the image is checked ([`check_range`]) and downsampled in one pass, then the
+/// saliency map is thresholded and its blobs classified.
+fn stage1(img: &GreyImage, cfg: &DetectorConfig) -> Result<Stage1, DetectError> {
+    let (ds, range) = saliency::downsample_with_range(img, cfg.p.downsample);
+    check_range(&range, img, cfg)?;
     //= spec/detector.md#saliency
     //# The saliency map MUST be normalised to integers 0..=255 and thresholded with the
     //# fixed threshold `T_s`.
     let map = saliency::frequency_tuned(&ds);
     let binary = threshold::fixed(&map, cfg.p.t_s);
-    Stage1 {
+    Ok(Stage1 {
         blobs: find_blobs(&binary, cfg),
-    }
+    })
 }
 
 /// The approximate centre (full-resolution px) of a blob: its ellipse fit's centre, or the
@@ -728,7 +731,7 @@ fn saliency_snake(
     cfg: &DetectorConfig,
     origin: [f64; 2],
 ) -> Result<(Ellipse, f64, f64), DetectError> {
-    let s1 = stage1(img, cfg);
+    let s1 = stage1(img, cfg)?;
     let blob = single_blob(&s1, cfg, origin)?;
     let f = cfg.p.downsample;
     let pts = blob.contour.points_f64();
@@ -947,7 +950,10 @@ fn detect_impl(
     cfg: &DetectorConfig,
     origin: [f64; 2],
 ) -> Result<HoleDetection, DetectError> {
-    check_image(img, cfg)?;
+    // The saliency methods check the image in their downsampling pass (stage 1).
+    if matches!(method, Method::LeastSquares | Method::Hough) {
+        check_image(img, cfg)?;
+    }
     match method {
         Method::SaliencySnake => {
             let (e, rms, frac) = saliency_snake(img, cfg, origin)?;
@@ -1035,8 +1041,7 @@ pub fn find_hole_regions(
     img: &GreyImage,
     cfg: &DetectorConfig,
 ) -> Result<Vec<HoleCandidate>, DetectError> {
-    check_image(img, cfg)?;
-    let s1 = stage1(img, cfg);
+    let s1 = stage1(img, cfg)?;
     let f = cfg.p.downsample;
     let mut out: Vec<HoleCandidate> = s1
         .blobs

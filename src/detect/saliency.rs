@@ -42,31 +42,127 @@ pub struct ByteImage {
     pub data: Vec<u8>,
 }
 
+/// The grey-level range of a whole image: smallest and largest value and the number of
+/// pixels at full scale (saturated), gathered in the same pass as the downsampling.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct GreyRange {
+    /// Smallest grey level.
+    pub min: u16,
+    /// Largest grey level.
+    pub max: u16,
+    /// Pixels at the image's full-scale value.
+    pub at_full_scale: usize,
+}
+
+impl GreyRange {
+    fn empty() -> Self {
+        Self {
+            min: u16::MAX,
+            max: 0,
+            at_full_scale: 0,
+        }
+    }
+
+    /// Adds a row of pixels. Chunked with narrow counters so that the compiler vectorises
+    /// the min, max and count.
+    fn add(&mut self, row: &[u16], full_scale: u16) {
+        for chunk in row.chunks(4096) {
+            let (mut lo, mut hi, mut sat) = (u16::MAX, 0u16, 0u16);
+            for &x in chunk {
+                lo = lo.min(x);
+                hi = hi.max(x);
+                sat += u16::from(x == full_scale);
+            }
+            self.min = self.min.min(lo);
+            self.max = self.max.max(hi);
+            self.at_full_scale += usize::from(sat);
+        }
+    }
+
+    /// The range of every pixel of the image.
+    pub fn of(img: &GreyImage) -> Self {
+        let mut r = Self::empty();
+        r.add(img.pixels(), img.max_value());
+        r
+    }
+}
+
 /// The image box-averaged over `f x f` blocks (incomplete blocks at the right and bottom
 /// edges are dropped). `f = 1` copies the image. Values are in the image's own grey scale.
 pub fn downsample(img: &GreyImage, f: usize) -> FloatImage {
+    downsample_with_range(img, f).0
+}
+
+/// [`downsample`], and the [`GreyRange`] of the whole image (dropped edge pixels included)
+/// from the same pass over the pixels.
+///
+/// Each output row first sums its `f` input rows column by column (a vectorised add), then
+/// sums the `f` columns of each block; the image is read once.
+pub fn downsample_with_range(img: &GreyImage, f: usize) -> (FloatImage, GreyRange) {
     let f = f.max(1);
     let (w, h) = (img.width() / f, img.height() / f);
     let (w, h) = (w.max(1), h.max(1));
     let f_u = f.min(img.width());
     let f_v = f.min(img.height());
-    let mut acc = vec![0u32; w];
+    let full_scale = img.max_value();
+    let mut range = GreyRange::empty();
     let mut data = Vec::with_capacity(w * h);
     let norm = 1.0 / (f_u * f_v) as f32;
-    for j in 0..h {
-        acc.iter_mut().for_each(|a| *a = 0);
-        for v in j * f_v..(j + 1) * f_v {
-            let row = &img.row(v)[..w * f_u];
-            for (a, s) in acc.iter_mut().zip(row.chunks_exact(f_u)) {
-                *a += s.iter().map(|&x| u32::from(x)).sum::<u32>();
+    // 16-bit column sums (twice the vector lanes) when a block's sum cannot overflow them.
+    if u32::from(full_scale) * (f_u * f_v) as u32 <= u32::from(u16::MAX) {
+        let mut column_sums = vec![0u16; w * f_u];
+        for j in 0..h {
+            column_sums.fill(0);
+            for v in j * f_v..(j + 1) * f_v {
+                let row = img.row(v);
+                range.add(row, full_scale);
+                for (a, &x) in column_sums.iter_mut().zip(&row[..w * f_u]) {
+                    *a += x;
+                }
             }
+            block_sums(&column_sums, f_u, norm, &mut data);
         }
-        data.extend(acc.iter().map(|&a| a as f32 * norm));
+    } else {
+        let mut column_sums = vec![0u32; w * f_u];
+        for j in 0..h {
+            column_sums.fill(0);
+            for v in j * f_v..(j + 1) * f_v {
+                let row = img.row(v);
+                range.add(row, full_scale);
+                for (a, &x) in column_sums.iter_mut().zip(&row[..w * f_u]) {
+                    *a += u32::from(x);
+                }
+            }
+            block_sums(&column_sums, f_u, norm, &mut data);
+        }
     }
-    FloatImage {
+    for v in h * f_v..img.height() {
+        range.add(img.row(v), full_scale);
+    }
+    let image = FloatImage {
         width: w,
         height: h,
         data,
+    };
+    (image, range)
+}
+
+/// Appends the sums of consecutive blocks of `f` column sums, times `norm` (the block
+/// sizes of the defaults unrolled).
+fn block_sums<T: Copy + Into<u32>>(sums: &[T], f: usize, norm: f32, out: &mut Vec<f32>) {
+    fn blocks<T: Copy + Into<u32>, const F: usize>(sums: &[T], norm: f32, out: &mut Vec<f32>) {
+        out.extend(
+            sums.chunks_exact(F)
+                .map(|s| s.iter().map(|&x| x.into()).sum::<u32>() as f32 * norm),
+        );
+    }
+    match f {
+        4 => blocks::<T, 4>(sums, norm, out),
+        2 => blocks::<T, 2>(sums, norm, out),
+        _ => out.extend(
+            sums.chunks_exact(f)
+                .map(|s| s.iter().map(|&x| x.into()).sum::<u32>() as f32 * norm),
+        ),
     }
 }
 
@@ -133,10 +229,21 @@ fn median(values: &[f32]) -> f32 {
     }
     const BINS: usize = 4096;
     let k = (BINS as f32 - 1.0) / (hi - lo);
-    let mut hist = vec![0u32; BINS];
-    for &x in values {
-        hist[((x - lo) * k) as usize] += 1;
+    // Four interleaved histograms, so that runs of equal values (a flat surface) do not
+    // serialise on one counter; summed afterwards.
+    let mut hists = vec![[0u32; 4]; BINS];
+    let bin = |x: f32| (((x - lo) * k) as i32).clamp(0, BINS as i32 - 1) as usize;
+    let mut quads = values.chunks_exact(4);
+    for q in &mut quads {
+        hists[bin(q[0])][0] += 1;
+        hists[bin(q[1])][1] += 1;
+        hists[bin(q[2])][2] += 1;
+        hists[bin(q[3])][3] += 1;
     }
+    for &x in quads.remainder() {
+        hists[bin(x)][0] += 1;
+    }
+    let hist: Vec<u32> = hists.iter().map(|h| h.iter().sum()).collect();
     let half = values.len() as u64 / 2;
     let mut acc = 0u64;
     for (i, &c) in hist.iter().enumerate() {
@@ -163,9 +270,8 @@ pub fn frequency_tuned(img: &FloatImage) -> ByteImage {
         });
     let data = if hi > lo {
         let k = 255.0 / (hi - lo);
-        s.iter()
-            .map(|&x| ((x - lo) * k).round().clamp(0.0, 255.0) as u8)
-            .collect()
+        // Round half up; `as u8` saturates (x - lo >= 0 and at most 255.5 here).
+        s.iter().map(|&x| ((x - lo) * k + 0.5) as u8).collect()
     } else {
         vec![0; s.len()]
     };
@@ -188,6 +294,65 @@ mod tests {
         let d = downsample(&img, 2);
         assert_eq!((d.width, d.height), (2, 2));
         assert_eq!(d.data, vec![2.5, 4.5, 10.5, 12.5]);
+    }
+
+    /// The block average and grey range by their definitions, pixel by pixel.
+    fn naive(img: &GreyImage, f: usize) -> (Vec<f32>, GreyRange) {
+        let (fu, fv) = (f.min(img.width()), f.min(img.height()));
+        let (w, h) = ((img.width() / f).max(1), (img.height() / f).max(1));
+        let mut out = Vec::new();
+        for j in 0..h {
+            for i in 0..w {
+                let mut s = 0u32;
+                for v in j * fv..(j + 1) * fv {
+                    for u in i * fu..(i + 1) * fu {
+                        s += u32::from(img.get(u, v).unwrap());
+                    }
+                }
+                out.push(s as f32 * (1.0 / (fu * fv) as f32));
+            }
+        }
+        let p = img.pixels();
+        let range = GreyRange {
+            min: *p.iter().min().unwrap(),
+            max: *p.iter().max().unwrap(),
+            at_full_scale: p.iter().filter(|&&x| x == img.max_value()).count(),
+        };
+        (out, range)
+    }
+
+    #[test]
+    fn downsample_and_range_match_their_definitions() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for (w, h, depth) in [
+            (37, 23, BitDepth::Eight),
+            (64, 48, BitDepth::Sixteen),
+            (5, 3, BitDepth::Eight),
+        ] {
+            let max = match depth {
+                BitDepth::Eight => 255u16,
+                _ => u16::MAX,
+            };
+            let data: Vec<u16> = (0..w * h)
+                .map(|_| {
+                    if rng.random_range(0..10) == 0 {
+                        max
+                    } else {
+                        rng.random_range(1..max)
+                    }
+                })
+                .collect();
+            let img = GreyImage::new(w, h, depth, data).unwrap();
+            for f in 1..=6 {
+                let (d, r) = downsample_with_range(&img, f);
+                let (want, want_r) = naive(&img, f);
+                assert_eq!((d.width * d.height), want.len(), "{w}x{h} f={f}");
+                assert_eq!(d.data, want, "{w}x{h} f={f}");
+                assert_eq!(r, want_r, "{w}x{h} f={f}");
+                assert_eq!(GreyRange::of(&img), want_r);
+            }
+        }
     }
 
     #[test]

@@ -66,7 +66,9 @@ struct BoxGradient {
     v0: i64,
     w: i64,
     h: i64,
-    sat: Vec<f64>,
+    /// Integer sums (exact for any bit depth; an integer add chain is also faster to
+    /// build than a floating-point one).
+    sat: Vec<i64>,
     k: i64,
 }
 
@@ -76,14 +78,17 @@ impl BoxGradient {
         let (u0, v0) = (u0.max(0), v0.max(0));
         let (u1, v1) = (u1.min(iw - 1), v1.min(ih - 1));
         let (w, h) = ((u1 - u0 + 1).max(0), (v1 - v0 + 1).max(0));
-        let mut sat = vec![0f64; ((w + 1) * (h + 1)) as usize];
-        for y in 0..h {
-            let row = img.row((v0 + y) as usize);
-            let mut acc = 0.0;
-            for x in 0..w {
-                acc += f64::from(row[(u0 + x) as usize]);
-                let i = ((y + 1) * (w + 1) + x + 1) as usize;
-                sat[i] = sat[i - (w + 1) as usize] + acc;
+        let w1 = (w + 1) as usize;
+        let mut sat = vec![0i64; w1 * (h + 1) as usize];
+        for y in 0..h as usize {
+            let row = &img.row(v0 as usize + y)[u0 as usize..(u0 + w) as usize];
+            let (above, below) = sat.split_at_mut((y + 1) * w1);
+            let above = &above[y * w1 + 1..];
+            let out = &mut below[1..w1];
+            let mut acc = 0i64;
+            for ((o, &a), &x) in out.iter_mut().zip(above).zip(row) {
+                acc += i64::from(x);
+                *o = a + acc;
             }
         }
         Self {
@@ -98,7 +103,7 @@ impl BoxGradient {
 
     /// Sum over columns `x0..=x1`, rows `y0..=y1` (rectangle coordinates, inside).
     #[inline]
-    fn sum(&self, x0: i64, y0: i64, x1: i64, y1: i64) -> f64 {
+    fn sum(&self, x0: i64, y0: i64, x1: i64, y1: i64) -> i64 {
         let w1 = self.w + 1;
         let at = |x: i64, y: i64| self.sat[(y * w1 + x) as usize];
         at(x1 + 1, y1 + 1) - at(x0, y1 + 1) - at(x1 + 1, y0) + at(x0, y0)
@@ -111,10 +116,19 @@ impl BoxGradient {
             return 0.0;
         }
         let n = (k * (2 * k + 1)) as f64;
-        let gu = self.sum(x + 1, y - k, x + k, y + k) - self.sum(x - k, y - k, x - 1, y + k);
-        let gv = self.sum(x - k, y + 1, x + k, y + k) - self.sum(x - k, y - k, x + k, y - 1);
+        let gu =
+            (self.sum(x + 1, y - k, x + k, y + k) - self.sum(x - k, y - k, x - 1, y + k)) as f64;
+        let gv =
+            (self.sum(x - k, y + 1, x + k, y + k) - self.sum(x - k, y - k, x + k, y - 1)) as f64;
         ((gu * gu + gv * gv).sqrt() / n) as f32
     }
+}
+
+/// The length of an integer vector (exact inputs; no overflow for pixel offsets, so the
+/// slower `hypot` is not needed).
+#[inline]
+fn int_distance(du: i64, dv: i64) -> f64 {
+    ((du * du + dv * dv) as f64).sqrt()
 }
 
 /// Evolves the greedy snake from the ellipse on the image.
@@ -149,7 +163,7 @@ pub fn evolve(img: &GreyImage, init: &Ellipse, p: &SnakeParams) -> Snake {
         let d_mean = (0..n)
             .map(|i| {
                 let (a, b) = (pts[i], pts[(i + n - 1) % n]);
-                ((a[0] - b[0]) as f64).hypot((a[1] - b[1]) as f64)
+                int_distance(a[0] - b[0], a[1] - b[1])
             })
             .sum::<f64>()
             / n as f64;
@@ -162,7 +176,7 @@ pub fn evolve(img: &GreyImage, init: &Ellipse, p: &SnakeParams) -> Snake {
             for dv in -r..=r {
                 for du in -r..=r {
                     let c = [cur[0] + du, cur[1] + dv];
-                    let d = ((c[0] - prev[0]) as f64).hypot((c[1] - prev[1]) as f64);
+                    let d = int_distance(c[0] - prev[0], c[1] - prev[1]);
                     e_cont[k] = (d_mean - d).abs();
                     let cx = (prev[0] - 2 * c[0] + next[0]) as f64;
                     let cy = (prev[1] - 2 * c[1] + next[1]) as f64;
@@ -179,11 +193,10 @@ pub fn evolve(img: &GreyImage, init: &Ellipse, p: &SnakeParams) -> Snake {
                     (a.min(x), b.max(x))
                 });
             let grange = f64::from((gmax - gmin).max(floor));
-            let energy = |j: usize| {
-                p.alpha * e_cont[j] / max_cont
-                    + p.beta * e_curv[j] / max_curv
-                    + p.gamma * f64::from(gmin - e_img[j]) / grange
-            };
+            // The normalised weights (multiplications instead of divisions in the loop).
+            let (wc, wk, wi) = (p.alpha / max_cont, p.beta / max_curv, p.gamma / grange);
+            let energy =
+                |j: usize| wc * e_cont[j] + wk * e_curv[j] + wi * f64::from(gmin - e_img[j]);
             // Start from the current point; only a strict improvement moves it.
             let centre = (side * side) / 2;
             let mut best = (energy(centre), centre);

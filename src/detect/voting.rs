@@ -38,6 +38,35 @@ pub fn count_votes(e: &Ellipse, points: &[[f64; 2]], eps_d: f64) -> usize {
     points.iter().filter(|p| d(**p).abs() <= eps_d).count()
 }
 
+/// The votes for `e` when there is no best yet (`to_beat = None`) or when they are more
+/// than the best's `to_beat`, else `None`; the count stops as soon as the remaining points
+/// cannot lift it above `to_beat`.
+fn count_votes_beating(
+    e: &Ellipse,
+    points: &[[f64; 2]],
+    eps_d: f64,
+    to_beat: Option<usize>,
+) -> Option<usize> {
+    let d = e.sampson_fn();
+    let n = points.len();
+    // With `votes > to_beat`, at most `n - to_beat - 1` points may miss.
+    let miss_limit = match to_beat {
+        None => n + 1,
+        Some(b) if b >= n => return None,
+        Some(b) => n - b,
+    };
+    let mut misses = 0;
+    for p in points {
+        if d(*p).abs() > eps_d {
+            misses += 1;
+            if misses >= miss_limit {
+                return None;
+            }
+        }
+    }
+    Some(n - misses)
+}
+
 /// Runs the vote over `m` candidates; `None` when no six-point draw gave an ellipse
 /// (fewer than six points, or all draws degenerate).
 pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote> {
@@ -60,13 +89,15 @@ pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote
                 k += 1;
             }
         }
-        let six: Vec<[f64; 2]> = idx.iter().map(|&i| points[i]).collect();
+        let six: [[f64; 2]; 6] = idx.map(|i| points[i]);
         let Ok(e) = fit_ellipse_direct(&six) else {
             continue;
         };
         candidates += 1;
-        let votes = count_votes(&e, points, eps_d);
-        if best.as_ref().is_none_or(|(_, v)| votes > *v) {
+        // Only a candidate with more votes than the best so far can replace it, so the
+        // count stops once that is out of reach (same winner, fewer distance evaluations).
+        let to_beat = best.as_ref().map(|(_, v)| *v);
+        if let Some(votes) = count_votes_beating(&e, points, eps_d, to_beat) {
             best = Some((e, votes));
         }
     }
@@ -115,6 +146,26 @@ mod tests {
             "{a:?}"
         );
         assert!(a.votes >= 195, "{a:?}");
+    }
+
+    #[test]
+    fn early_stopped_count_agrees_with_the_full_count() {
+        let e = Ellipse::new(50.0, 40.0, 20.0, 12.0, 0.3).unwrap();
+        let pts: Vec<[f64; 2]> = (0..90)
+            .map(|i| {
+                let p = e.point_at(i as f64 * 0.07);
+                // Every third point off the ellipse.
+                let off = if i % 3 == 0 { 3.0 } else { 0.2 };
+                [p[0] + off, p[1]]
+            })
+            .collect();
+        let full = count_votes(&e, &pts, 1.0);
+        assert!(full > 0 && full < pts.len());
+        assert_eq!(count_votes_beating(&e, &pts, 1.0, None), Some(full));
+        for b in 0..=pts.len() + 1 {
+            let want = (full > b).then_some(full);
+            assert_eq!(count_votes_beating(&e, &pts, 1.0, Some(b)), want, "b = {b}");
+        }
     }
 
     #[test]
