@@ -65,6 +65,7 @@ impl GreyRange {
 
     /// Adds a row of pixels. Chunked with narrow counters so that the compiler vectorises
     /// the min, max and count.
+    #[inline(always)]
     fn add(&mut self, row: &[u16], full_scale: u16) {
         for chunk in row.chunks(4096) {
             let (mut lo, mut hi, mut sat) = (u16::MAX, 0u16, 0u16);
@@ -97,8 +98,34 @@ pub fn downsample(img: &GreyImage, f: usize) -> FloatImage {
 /// from the same pass over the pixels.
 ///
 /// Each output row first sums its `f` input rows column by column (a vectorised add), then
-/// sums the `f` columns of each block; the image is read once.
+/// sums the `f` columns of each block; the image is read once. On x86-64 CPUs with AVX2
+/// the same code is compiled a second time for AVX2 (twice the vector width of the SSE2
+/// baseline) and chosen at run time.
 pub fn downsample_with_range(img: &GreyImage, f: usize) -> (FloatImage, GreyRange) {
+    with_avx2(
+        #[inline(always)]
+        || downsample_with_range_portable(img, f),
+    )
+}
+
+/// Runs `f` compiled for AVX2 when the CPU has it (x86-64), else as compiled. `f` and what
+/// it calls must be `#[inline(always)]` so that the AVX2 copy is the one that runs.
+#[inline(always)]
+pub(crate) fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        #[target_feature(enable = "avx2")]
+        fn run<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { run(f) };
+    }
+    f()
+}
+
+#[inline(always)]
+fn downsample_with_range_portable(img: &GreyImage, f: usize) -> (FloatImage, GreyRange) {
     let f = f.max(1);
     let (w, h) = (img.width() / f, img.height() / f);
     let (w, h) = (w.max(1), h.max(1));
@@ -149,6 +176,7 @@ pub fn downsample_with_range(img: &GreyImage, f: usize) -> (FloatImage, GreyRang
 
 /// Appends the sums of consecutive blocks of `f` column sums, times `norm` (the block
 /// sizes of the defaults unrolled).
+#[inline(always)]
 fn block_sums<T: Copy + Into<u32>>(sums: &[T], f: usize, norm: f32, out: &mut Vec<f32>) {
     fn blocks<T: Copy + Into<u32>, const F: usize>(sums: &[T], norm: f32, out: &mut Vec<f32>) {
         out.extend(
@@ -350,6 +378,8 @@ mod tests {
                 assert_eq!((d.width * d.height), want.len(), "{w}x{h} f={f}");
                 assert_eq!(d.data, want, "{w}x{h} f={f}");
                 assert_eq!(r, want_r, "{w}x{h} f={f}");
+                // The baseline build as well as the AVX2 one chosen at run time.
+                assert_eq!(downsample_with_range_portable(&img, f), (d, r));
                 assert_eq!(GreyRange::of(&img), want_r);
             }
         }

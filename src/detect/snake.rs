@@ -70,6 +70,9 @@ struct BoxGradient {
     /// build than a floating-point one).
     sat: Vec<i64>,
     k: i64,
+    /// Magnitudes computed so far (negative: not yet), row-major over the rectangle: the
+    /// snake visits the same pixels in every iteration.
+    cache: Vec<f32>,
 }
 
 impl BoxGradient {
@@ -98,6 +101,7 @@ impl BoxGradient {
             h,
             sat,
             k,
+            cache: vec![-1.0; (w * h) as usize],
         }
     }
 
@@ -110,17 +114,23 @@ impl BoxGradient {
     }
 
     /// Gradient magnitude (grey levels) at a pixel; 0 where the boxes leave the rectangle.
-    fn get(&self, u: i64, v: i64) -> f32 {
+    fn get(&mut self, u: i64, v: i64) -> f32 {
         let (x, y, k) = (u - self.u0, v - self.v0, self.k);
         if x - k < 0 || y - k < 0 || x + k >= self.w || y + k >= self.h {
             return 0.0;
+        }
+        let i = (y * self.w + x) as usize;
+        if self.cache[i] >= 0.0 {
+            return self.cache[i];
         }
         let n = (k * (2 * k + 1)) as f64;
         let gu =
             (self.sum(x + 1, y - k, x + k, y + k) - self.sum(x - k, y - k, x - 1, y + k)) as f64;
         let gv =
             (self.sum(x - k, y + 1, x + k, y + k) - self.sum(x - k, y - k, x + k, y - 1)) as f64;
-        ((gu * gu + gv * gv).sqrt() / n) as f32
+        let g = ((gu * gu + gv * gv).sqrt() / n) as f32;
+        self.cache[i] = g;
+        g
     }
 }
 
@@ -142,7 +152,7 @@ pub fn evolve(img: &GreyImage, init: &Ellipse, p: &SnakeParams) -> Snake {
         .collect();
     let [hu, hv] = init.half_extent();
     let margin = 12 + GRADIENT_HALF_WIDTH + 2 * p.radius as i64;
-    let grad = BoxGradient::new(
+    let mut grad = BoxGradient::new(
         img,
         (init.cu - hu).floor() as i64 - margin,
         (init.cv - hv).floor() as i64 - margin,
