@@ -4,8 +4,13 @@ simulator frames as drillvision, timed in the same run.
 
 Usage:
     cargo run --release --example detect_frames -- /tmp/frames 5
-    cargo build --release
-    python3 scripts/opencv_detect.py /tmp/frames --drillvision target/release/drillvision
+    cargo build --release --examples
+    python3 scripts/opencv_detect.py /tmp/frames
+
+Both libraries are timed the same way: each frame is decoded once and detected REPEATS times
+in a row. drillvision runs through `target/release/examples/detect_repeat` (the library's
+`detect::detect`, the call the CLI makes); `--drillvision target/release/drillvision` times
+through the CLI instead, which decodes the frame before every detection (colder caches).
 
 Needs numpy and opencv-python-headless (pip install numpy opencv-python-headless).
 Prints a Markdown table: per category, centre RMS / max error (px) against the simulator's
@@ -46,7 +51,7 @@ def opencv_detect(img):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("frames")
-    ap.add_argument("--drillvision", default="target/release/drillvision")
+    ap.add_argument("--drillvision", default="target/release/examples/detect_repeat")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--methods", default="saliency-snake-subpixel,saliency-snake,least-squares")
     a = ap.parse_args()
@@ -72,9 +77,13 @@ def main():
         err.setdefault(("opencv", cat), []).append(e)
     # drillvision, through its CLI, each frame repeated
     for m in a.methods.split(","):
-        paths = [os.path.join(a.frames, n) for n in names for _ in range(a.repeats)]
-        out = subprocess.run([a.drillvision, "detect", "--format", "json", "--method", m] + paths,
-                             capture_output=True, text=True)
+        if os.path.basename(a.drillvision).startswith("detect_repeat"):
+            paths = [os.path.join(a.frames, n) for n in names]
+            cmd = [a.drillvision, m, str(a.repeats)] + paths
+        else:
+            paths = [os.path.join(a.frames, n) for n in names for _ in range(a.repeats)]
+            cmd = [a.drillvision, "detect", "--format", "json", "--method", m] + paths
+        out = subprocess.run(cmd, capture_output=True, text=True)
         lines = [json.loads(l) for l in out.stdout.splitlines()]
         per = {}
         for l in lines:
