@@ -2,7 +2,8 @@
 //!
 //! Method: frequency-tuned saliency (Achanta, Hemami, Estrada & Susstrunk, CVPR 2009) on a
 //! grey image: `S(x) = |I_mu - (G * I)(x)|`, the distance of the slightly blurred image from
-//! a reference level `I_mu`. Achanta take the image mean; this module takes the *median*,
+//! a reference level `I_mu`. Achanta take the image mean; this module takes the *median*
+//! (of a quarter of the pixels, see [`reference_level`]),
 //! the level of the surface as long as the hole covers less than half of the image. With
 //! the mean, the surface's own saliency grows with the hole's area fraction (a region of
 //! interest around one hole is about one third hole) and crosses `T_s`; with the median it
@@ -196,6 +197,11 @@ fn block_sums<T: Copy + Into<u32>>(sums: &[T], f: usize, norm: f32, out: &mut Ve
 
 /// Separable 5-tap binomial blur (1 4 6 4 1)/16, σ = 1 px, with clamped borders.
 pub fn binomial_blur(img: &FloatImage) -> FloatImage {
+    blur_impl(img)
+}
+
+#[inline(always)]
+fn blur_impl(img: &FloatImage) -> FloatImage {
     const K: [f32; 5] = [1.0 / 16.0, 4.0 / 16.0, 6.0 / 16.0, 4.0 / 16.0, 1.0 / 16.0];
     let (w, h) = (img.width, img.height);
     let clamp = |i: isize, n: usize| i.clamp(0, n as isize - 1) as usize;
@@ -225,13 +231,15 @@ pub fn binomial_blur(img: &FloatImage) -> FloatImage {
         }
     }
     let mut out = vec![0f32; w * h];
-    for v in 0..h {
-        for (k, kv) in K.iter().enumerate() {
-            let src = clamp(v as isize + k as isize - 2, h);
-            let (o, t) = (&mut out[v * w..(v + 1) * w], &tmp[src * w..(src + 1) * w]);
-            for (a, b) in o.iter_mut().zip(t) {
-                *a += kv * b;
-            }
+    for (v, o) in out.chunks_exact_mut(w).enumerate() {
+        let row = |k: isize| {
+            let src = clamp(v as isize + k - 2, h);
+            &tmp[src * w..(src + 1) * w]
+        };
+        let (r0, r1, r2, r3, r4) = (row(0), row(1), row(2), row(3), row(4));
+        for (u, a) in o.iter_mut().enumerate() {
+            // Same order of additions as the horizontal pass.
+            *a = K[0] * r0[u] + K[1] * r1[u] + K[2] * r2[u] + K[3] * r3[u] + K[4] * r4[u];
         }
     }
     FloatImage {
@@ -284,12 +292,40 @@ fn median(values: &[f32]) -> f32 {
     hi
 }
 
+/// Lattice step of the pixels whose median is the reference level.
+pub const REFERENCE_LATTICE: usize = 2;
+
+/// The reference level `I_ref` of the saliency: the median of the pixels on every
+/// [`REFERENCE_LATTICE`]-th row and column (a quarter of the (downsampled) image, still tens
+/// of thousands of pixels on a frame: the surface level is as well determined, and the
+/// histogram costs a quarter).
+pub fn reference_level(img: &FloatImage) -> f32 {
+    let step = REFERENCE_LATTICE;
+    let mut lattice = Vec::with_capacity(img.data.len() / (step * step) + img.width + 1);
+    for row in img.data.chunks_exact(img.width).step_by(step) {
+        let mut u = 0;
+        while u < row.len() {
+            lattice.push(row[u]);
+            u += step;
+        }
+    }
+    median(&lattice)
+}
+
 /// The frequency-tuned saliency map of a (downsampled) image, normalised to 0..=255
 /// (min -> 0, max -> 255), with the median as reference level. A constant image gives an
 /// all-zero map.
 pub fn frequency_tuned(img: &FloatImage) -> ByteImage {
-    let blurred = binomial_blur(img);
-    let mean = median(&img.data);
+    let mean = reference_level(img);
+    with_avx2(
+        #[inline(always)]
+        || frequency_tuned_impl(img, mean),
+    )
+}
+
+#[inline(always)]
+fn frequency_tuned_impl(img: &FloatImage, mean: f32) -> ByteImage {
+    let blurred = blur_impl(img);
     let s: Vec<f32> = blurred.data.iter().map(|&x| (x - mean).abs()).collect();
     let (lo, hi) = s
         .iter()
@@ -383,6 +419,29 @@ mod tests {
                 assert_eq!(GreyRange::of(&img), want_r);
             }
         }
+    }
+
+    #[test]
+    fn reference_level_is_the_median_of_the_lattice() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (w, h) = (41, 29);
+        let data: Vec<f32> = (0..w * h).map(|_| rng.random_range(10.0..200.0)).collect();
+        let img = FloatImage {
+            width: w,
+            height: h,
+            data: data.clone(),
+        };
+        let mut lattice: Vec<f32> = (0..h)
+            .step_by(REFERENCE_LATTICE)
+            .flat_map(|v| (0..w).step_by(REFERENCE_LATTICE).map(move |u| (v, u)))
+            .map(|(v, u)| data[v * w + u])
+            .collect();
+        assert_eq!(lattice.len(), 21 * 15);
+        lattice.sort_by(f32::total_cmp);
+        let exact = lattice[lattice.len() / 2];
+        let got = reference_level(&img);
+        assert!((got - exact).abs() <= 190.0 / 4096.0 * 2.0, "{got} vs {exact}");
     }
 
     #[test]
