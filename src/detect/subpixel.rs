@@ -46,15 +46,125 @@ fn bilinear(img: &GreyImage, u: f64, v: f64) -> Option<f64> {
     )
 }
 
+/// Bilinear interpolation at a point known to satisfy `0 <= u < w - 1` and `0 <= v < h - 1`
+/// with `w, h < i32::MAX` (so no clamping is needed); the same arithmetic as [`bilinear`].
+///
+/// # Safety
+/// The caller guarantees those bounds (and `p.len() == w * h`), which make the float to
+/// integer conversions exact truncations and the four reads in bounds.
+#[inline(always)]
+unsafe fn bilinear_inside(p: &[u16], w: usize, u: f64, v: f64) -> f64 {
+    debug_assert!(u >= 0.0 && v >= 0.0 && (u as usize) + 1 < w && (v as usize + 2) * w <= p.len());
+    // SAFETY: finite, non-negative and below i32::MAX (caller), so truncation is the floor;
+    // the unchecked conversion and reads save the saturation and bounds code (about a fifth
+    // of the sampling time).
+    let (u0, v0): (i32, i32) = unsafe { (u.to_int_unchecked(), v.to_int_unchecked()) };
+    let (fu, fv) = (u - f64::from(u0), v - f64::from(v0));
+    let i = v0 as usize * w + u0 as usize;
+    // SAFETY: u0 + 1 < w and v0 + 1 < h (caller), so i + w + 1 < w * h = p.len().
+    let (p00, p10, p01, p11) = unsafe {
+        (
+            f64::from(*p.get_unchecked(i)),
+            f64::from(*p.get_unchecked(i + 1)),
+            f64::from(*p.get_unchecked(i + w)),
+            f64::from(*p.get_unchecked(i + w + 1)),
+        )
+    };
+    (1.0 - fv) * ((1.0 - fu) * p00 + fu * p10) + fv * ((1.0 - fu) * p01 + fu * p11)
+}
+
+/// Points and outward unit normals of an ellipse at eccentric anomalies given by their
+/// cosine and sine: the rotation is computed once, not per point as in
+/// [`Ellipse::point_at`] and [`Ellipse::normal_at`] (same formulas).
+struct Frame {
+    cu: f64,
+    cv: f64,
+    a: f64,
+    b: f64,
+    s: f64,
+    c: f64,
+}
+
+impl Frame {
+    fn new(e: &Ellipse) -> Self {
+        let (s, c) = e.angle.sin_cos();
+        Self {
+            cu: e.cu,
+            cv: e.cv,
+            a: e.a,
+            b: e.b,
+            s,
+            c,
+        }
+    }
+
+    /// Point and outward unit normal at the anomaly with cosine `ct` and sine `st`.
+    #[inline]
+    fn at(&self, ct: f64, st: f64) -> ([f64; 2], [f64; 2]) {
+        let (s, c) = (self.s, self.c);
+        let (x, y) = (self.a * ct, self.b * st);
+        let p = [self.cu + c * x - s * y, self.cv + s * x + c * y];
+        let (nx, ny) = (ct / self.a, st / self.b);
+        let r = 1.0 / (nx * nx + ny * ny).sqrt();
+        let (nx, ny) = (nx * r, ny * r);
+        (p, [c * nx - s * ny, s * nx + c * ny])
+    }
+}
+
+/// `(cos t_k, sin t_k)` for `t_k = k 2 pi / n`, by rotation (re-seeded every 64 steps, so
+/// the drift stays near machine precision) instead of two trigonometric calls per normal.
+struct Anomalies {
+    n: usize,
+    k: usize,
+    ct: f64,
+    st: f64,
+    dc: f64,
+    ds: f64,
+}
+
+impl Anomalies {
+    fn new(n: usize) -> Self {
+        let (ds, dc) = (std::f64::consts::TAU / n as f64).sin_cos();
+        Self {
+            n,
+            k: 0,
+            ct: 1.0,
+            st: 0.0,
+            dc,
+            ds,
+        }
+    }
+}
+
+impl Iterator for Anomalies {
+    type Item = (f64, f64);
+
+    #[inline]
+    fn next(&mut self) -> Option<(f64, f64)> {
+        if self.k >= self.n {
+            return None;
+        }
+        if self.k % 64 == 0 {
+            let t = self.k as f64 * std::f64::consts::TAU / self.n as f64;
+            (self.st, self.ct) = t.sin_cos();
+        }
+        let out = (self.ct, self.st);
+        (self.ct, self.st) = (
+            self.ct * self.dc - self.st * self.ds,
+            self.st * self.dc + self.ct * self.ds,
+        );
+        self.k += 1;
+        Some(out)
+    }
+}
+
 /// The sign of `outside - inside` grey levels around the ellipse (+1 for a dark hole on a
 /// bright surface), from profiles at +-search px.
 pub fn polarity(img: &GreyImage, e: &Ellipse, search_px: f64) -> f64 {
-    let n = 64;
+    let frame = Frame::new(e);
     let mut diff = 0.0;
-    for k in 0..n {
-        let t = k as f64 * std::f64::consts::TAU / n as f64;
-        let p = e.point_at(t);
-        let q = e.normal_at(t);
+    for (ct, st) in Anomalies::new(64) {
+        let (p, q) = frame.at(ct, st);
         let inside = bilinear(img, p[0] - search_px * q[0], p[1] - search_px * q[1]);
         let outside = bilinear(img, p[0] + search_px * q[0], p[1] + search_px * q[1]);
         if let (Some(i), Some(o)) = (inside, outside) {
@@ -87,6 +197,50 @@ struct Normal {
 /// Half-width (normals) of the running mean of the flank levels along the contour.
 pub const LEVEL_SMOOTHING: usize = 8;
 
+/// Samples the signed profile of one normal into `prof` (`prof.len()` samples from
+/// `-m STEP`); `false` when a sample falls outside the image.
+///
+/// The whole profile is inside when both ends are (the sample coordinates are monotone in
+/// the offset, also in floating point); then the samples need no bounds test or clamping.
+#[inline]
+fn sample_profile(
+    img: &GreyImage,
+    c: [f64; 2],
+    q: [f64; 2],
+    m: isize,
+    sign: f64,
+    prof: &mut [f64],
+) -> bool {
+    let (w, h) = (img.width(), img.height());
+    let smax = m as f64 * STEP;
+    let (ua, va) = (c[0] - smax * q[0], c[1] - smax * q[1]);
+    let (ub, vb) = (c[0] + smax * q[0], c[1] + smax * q[1]);
+    let (wl, hl) = ((w - 1) as f64, (h - 1) as f64);
+    let strictly_inside = |u: f64, v: f64| u >= 0.0 && v >= 0.0 && u < wl && v < hl;
+    let small = w < i32::MAX as usize && h < i32::MAX as usize;
+    if small && strictly_inside(ua, va) && strictly_inside(ub, vb) {
+        let p = img.pixels();
+        for (j, x) in prof.iter_mut().enumerate() {
+            let s = (j as isize - m) as f64 * STEP;
+            // SAFETY: the ends are strictly inside and every sample lies between them:
+            // `c + s q` is rounded monotonically in `s`, and the ends use the same formula
+            // (s = -m STEP and m STEP, exactly).
+            *x = sign * unsafe { bilinear_inside(p, w, c[0] + s * q[0], c[1] + s * q[1]) };
+        }
+        true
+    } else {
+        // Touching the last row or column, or outside: the clamped, checked interpolation.
+        for (j, x) in prof.iter_mut().enumerate() {
+            let s = (j as isize - m) as f64 * STEP;
+            match bilinear(img, c[0] + s * q[0], c[1] + s * q[1]) {
+                Some(g) => *x = sign * g,
+                None => return false,
+            }
+        }
+        true
+    }
+}
+
 /// Sub-pixel edge points along the normals of `e`.
 ///
 /// Phase 1, per normal: signed profile, derivative peak, centroid of the positive derivative
@@ -105,52 +259,55 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
     let mut normals: Vec<Normal> = Vec::with_capacity(n);
     let half_w = p.window_px / STEP;
     let flank = (2.0 / STEP) as isize;
-    'normals: for k in 0..n {
-        let t = k as f64 * std::f64::consts::TAU / n as f64;
-        let c = e.point_at(t);
-        let q = e.normal_at(t);
+    let frame = Frame::new(e);
+    for (ct, st) in Anomalies::new(n) {
+        let (c, q) = frame.at(ct, st);
         let offset = profiles.len();
-        for j in 0..len {
-            let s = (j as isize - m) as f64 * STEP;
-            match bilinear(img, c[0] + s * q[0], c[1] + s * q[1]) {
-                Some(x) => profiles.push(sign * x),
-                None => {
-                    profiles.truncate(offset);
-                    continue 'normals;
-                }
-            }
+        profiles.resize(offset + len, 0.0);
+        if !sample_profile(img, c, q, m, sign, &mut profiles[offset..]) {
+            profiles.truncate(offset);
+            continue;
         }
         let prof = &profiles[offset..offset + len];
+        // Central differences (the step is 0.5 px, so 2 STEP = 1) and their maximum; the
+        // last of equal maxima, as `Iterator::max_by` would give.
+        let (mut jmax, mut dmax) = (len - 1, 0.0);
         deriv[0] = 0.0;
         deriv[len - 1] = 0.0;
         for j in 1..len - 1 {
             deriv[j] = (prof[j + 1] - prof[j - 1]) / (2.0 * STEP);
         }
-        let (jmax, &dmax) = deriv
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .unwrap_or((0, &0.0));
+        // Selects, not branches: the flanks' noise makes branches unpredictable.
+        for (j, &d) in deriv.iter().enumerate().take(len - 1).skip(1) {
+            let ge = d >= dmax;
+            dmax = if ge { d } else { dmax };
+            jmax = if ge { j } else { jmax };
+        }
         if !(dmax > 0.0) {
             profiles.truncate(offset);
             continue;
         }
         let mut centre = jmax as f64;
+        let mut ok = true;
         for _ in 0..2 {
             let lo = (centre - half_w).ceil().max(0.0) as usize;
             let hi = ((centre + half_w).floor() as usize).min(len - 1);
             let (mut sw, mut sj) = (0.0, 0.0);
             for (j, &d) in deriv.iter().enumerate().take(hi + 1).skip(lo) {
-                if d > 0.0 {
-                    sw += d;
-                    sj += d * j as f64;
-                }
+                // The positive part (adding an exact zero otherwise).
+                let d = if d > 0.0 { d } else { 0.0 };
+                sw += d;
+                sj += d * j as f64;
             }
             if sw <= 0.0 {
-                profiles.truncate(offset);
-                continue 'normals;
+                ok = false;
+                break;
             }
             centre = sj / sw;
+        }
+        if !ok {
+            profiles.truncate(offset);
+            continue;
         }
         let hw = half_w.round() as isize;
         let jc = centre.round() as isize;
@@ -164,7 +321,7 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
             continue;
         }
         let mean = |x0: isize, x1: isize| {
-            (x0..=x1).map(|j| prof[j as usize]).sum::<f64>() / (x1 - x0 + 1) as f64
+            prof[x0 as usize..=x1 as usize].iter().sum::<f64>() / (x1 - x0 + 1) as f64
         };
         normals.push(Normal {
             c,
@@ -206,8 +363,12 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
         }
         let half = 0.5 * (sin + sout) / wn;
         let prof = &profiles[nrm.offset..nrm.offset + len];
+        // Only a crossing within +-half_w of the centroid is kept, and the nearest crossing
+        // is within it when any is: the segments [k, k + 1) that can hold one suffice.
+        let k0 = (nrm.centre - half_w).floor().max(0.0) as usize;
+        let k1 = ((nrm.centre + half_w).floor().max(0.0) as usize).min(len - 2);
         let mut best: Option<f64> = None;
-        for k in 0..len - 1 {
+        for k in k0..=k1 {
             let (p0, p1) = (prof[k], prof[k + 1]);
             if p0 <= half && half < p1 {
                 let x = k as f64 + (half - p0) / (p1 - p0);
