@@ -6,7 +6,11 @@
 //! residuals (iteratively reweighted least squares). Each weighted problem is solved by
 //! Levenberg-Marquardt with the analytic Jacobian of the Sampson distance (chain rule through
 //! the point's coordinates (x, y) in the ellipse frame; checked against finite differences in
-//! the unit tests). Points farther than `c` robust standard
+//! the unit tests), until every parameter step is below [`CONVERGED_STEP_PX`] (1e-5 px, the
+//! angle step measured at the end of the major axis) or a step that small no longer lowers
+//! the cost. Each evaluation computes the residuals and Jacobian of all points once (stored
+//! as columns, so the loops vectorise); it serves the acceptance test of a step, the next
+//! normal equations and the next round's weights. Points farther than `c` robust standard
 //! deviations (`c` = [`TUKEY_C`] by default, scale = 1.4826 MAD, floored) get weight zero:
 //! burrs and dust on the edge are rejected as outliers instead of pulling the fit.
 //!
@@ -116,40 +120,52 @@ fn from_params(p: &P5) -> Option<Ellipse> {
     })
 }
 
-/// An ellipse with its trigonometry precomputed, for fast Sampson distances and their
-/// analytic gradient with respect to `(cu, cv, a, b, angle)`.
+/// An ellipse with its trigonometry and axis powers precomputed, for fast Sampson distances
+/// and their analytic gradient with respect to `(cu, cv, a, b, angle)`.
 struct Fast {
     cu: f64,
     cv: f64,
-    a: f64,
     b: f64,
     s: f64,
     c: f64,
+    /// `1/a^2, 1/b^2, 1/a^4, 1/b^4, 1/a^3, 1/b^3`.
+    ia2: f64,
+    ib2: f64,
+    ia4: f64,
+    ib4: f64,
+    ia3: f64,
+    ib3: f64,
 }
 
 impl Fast {
     fn new(e: &Ellipse) -> Self {
         let (s, c) = e.angle.sin_cos();
+        let (ia2, ib2) = (1.0 / (e.a * e.a), 1.0 / (e.b * e.b));
         Self {
             cu: e.cu,
             cv: e.cv,
-            a: e.a,
             b: e.b,
             s,
             c,
+            ia2,
+            ib2,
+            ia4: ia2 * ia2,
+            ib4: ib2 * ib2,
+            ia3: ia2 / e.a,
+            ib3: ib2 / e.b,
         }
     }
 
     /// Sampson distance `d = f / g` with `f = x^2/a^2 + y^2/b^2 - 1`,
     /// `g = |grad f| = 2 sqrt(x^2/a^4 + y^2/b^4)`, (x, y) the point in the ellipse frame.
-    #[inline]
+    /// (The fit uses [`Fast::distance_grad`]; this plain form checks it in the tests.)
+    #[cfg(test)]
     fn distance(&self, p: [f64; 2]) -> f64 {
         let (du, dv) = (p[0] - self.cu, p[1] - self.cv);
         let x = self.c * du + self.s * dv;
         let y = -self.s * du + self.c * dv;
-        let (a2, b2) = (self.a * self.a, self.b * self.b);
-        let f = x * x / a2 + y * y / b2 - 1.0;
-        let h = x * x / (a2 * a2) + y * y / (b2 * b2);
+        let f = x * x * self.ia2 + y * y * self.ib2 - 1.0;
+        let h = x * x * self.ia4 + y * y * self.ib4;
         if h > 0.0 {
             f / (2.0 * h.sqrt())
         } else {
@@ -157,81 +173,210 @@ impl Fast {
         }
     }
 
-    /// Distance and its gradient (chain rule through x, y; see the module docs).
+    /// Distance and its gradient (chain rule through x, y; see the module docs), written with
+    /// one square root and one division per point.
+    ///
+    /// With `d = f / g`, `dd/dp = (df/dp - d dg/dp) / g`. Through the point's frame
+    /// coordinates, `dd/dp = Dx dx/dp + Dy dy/dp` with `Dx = (fx - d gx) / g`,
+    /// `fx = 2x / a^2`, `gx = 4x / (a^4 g)` (and y alike); the axes enter directly:
+    /// `dd/da = (-2x^2 / a^3 + d 8x^2 / (a^5 g)) / g`, and `dd/db` alike.
     #[inline]
     fn distance_grad(&self, p: [f64; 2]) -> (f64, P5) {
         let (du, dv) = (p[0] - self.cu, p[1] - self.cv);
         let (s, c) = (self.s, self.c);
         let x = c * du + s * dv;
         let y = -s * du + c * dv;
-        let (a, b) = (self.a, self.b);
-        let (a2, b2) = (a * a, b * b);
-        let (a4, b4) = (a2 * a2, b2 * b2);
-        let f = x * x / a2 + y * y / b2 - 1.0;
-        let h = x * x / a4 + y * y / b4;
-        if !(h > 0.0) {
-            return (-b, [0.0; 5]);
-        }
-        let rh = h.sqrt();
-        let g = 2.0 * rh;
-        let (fx, fy) = (2.0 * x / a2, 2.0 * y / b2);
-        let (gx, gy) = (2.0 * x / (a4 * rh), 2.0 * y / (b4 * rh));
-        let fa = -2.0 * x * x / (a2 * a);
-        let fb = -2.0 * y * y / (b2 * b);
-        let ga = -4.0 * x * x / (a4 * a * rh);
-        let gb = -4.0 * y * y / (b4 * b * rh);
-        // d(x, y)/d(cu), d(cv), d(angle).
-        let dxy = [(-c, s), (-s, -c), (y, -x)];
-        let dd = |df: f64, dg: f64| (df * g - f * dg) / (g * g);
-        let mut j = [0.0f64; 5];
-        for (k, &(xp, yp)) in [0usize, 1, 4].iter().zip(dxy.iter()) {
-            j[*k] = dd(fx * xp + fy * yp, gx * xp + gy * yp);
-        }
-        j[2] = dd(fa, ga);
-        j[3] = dd(fb, gb);
-        (f / g, j)
+        let (ia2, ib2, ia4, ib4) = (self.ia2, self.ib2, self.ia4, self.ib4);
+        let (xx, yy) = (x * x, y * y);
+        let f = xx * ia2 + yy * ib2 - 1.0;
+        let h = xx * ia4 + yy * ib4;
+        // A point at the centre (h = 0) has distance -b and no gradient; selects instead of
+        // a branch keep the loop over the points vectorisable.
+        let ok = h > 0.0;
+        let ig = 0.5 / (if ok { h } else { 1.0 }).sqrt();
+        let ig = if ok { ig } else { 0.0 };
+        let d = if ok { f * ig } else { -self.b };
+        // gx = 4x ig / a^4, so d gx = 2 k x / a^4 with k = 2 d ig (and y, a, b alike).
+        let k = 2.0 * d * ig;
+        let dx = 2.0 * x * ig * (ia2 - k * ia4);
+        let dy = 2.0 * y * ig * (ib2 - k * ib4);
+        let ja = -2.0 * xx * ig * self.ia3 * (1.0 - 2.0 * k * ia2);
+        let jb = -2.0 * yy * ig * self.ib3 * (1.0 - 2.0 * k * ib2);
+        // d(x, y)/d(cu) = (-c, s), d(cv) = (-s, -c), d(angle) = (y, -x).
+        (
+            d,
+            [-c * dx + s * dy, -s * dx - c * dy, ja, jb, y * dx - x * dy],
+        )
     }
 }
 
-/// Weighted Levenberg-Marquardt on the Sampson distances; returns the improved ellipse.
-fn lm(points: &[[f64; 2]], w: &[f64], start: Ellipse, iters: usize) -> Ellipse {
-    let mut p = params(&start);
-    let mut lambda = 1e-3;
-    let cost = |e: &Ellipse| -> f64 {
+/// Residuals and Jacobian columns (structure of arrays, for vectorised loops) of every point
+/// at one parameter vector.
+struct Eval {
+    p: P5,
+    r: Vec<f64>,
+    j: [Vec<f64>; 5],
+}
+
+/// Sum over `i` of `f(i)` with two interleaved accumulators (even and odd `i`), so that the
+/// compiler can keep them in one SIMD register.
+#[inline(always)]
+fn sum2(n: usize, f: impl Fn(usize) -> f64) -> f64 {
+    let mut acc = [0.0f64; 2];
+    let pairs = n / 2;
+    for i in 0..pairs {
+        acc[0] += f(2 * i);
+        acc[1] += f(2 * i + 1);
+    }
+    if n % 2 == 1 {
+        acc[0] += f(n - 1);
+    }
+    acc[0] + acc[1]
+}
+
+impl Eval {
+    fn with_capacity(n: usize) -> Self {
+        Self {
+            p: [0.0; 5],
+            r: Vec::with_capacity(n),
+            j: std::array::from_fn(|_| Vec::with_capacity(n)),
+        }
+    }
+
+    /// Evaluates at `p` (a valid ellipse `e`) and returns the weighted cost `sum w r^2`.
+    fn at(&mut self, points: &[[f64; 2]], w: &[f64], p: P5, e: &Ellipse) -> f64 {
         let fe = Fast::new(e);
-        points
-            .iter()
-            .zip(w)
-            .filter(|(_, &wi)| wi > 0.0)
-            .map(|(q, wi)| wi * fe.distance(*q).powi(2))
-            .sum()
-    };
-    let Some(mut e) = from_params(&p) else {
-        return start;
-    };
-    let mut c = cost(&e);
-    for _ in 0..iters {
-        let fe = Fast::new(&e);
-        let mut jtj = [[0.0f64; 5]; 5];
-        let mut jtr = [0.0f64; 5];
-        for (q, &wi) in points.iter().zip(w) {
-            if wi == 0.0 {
-                continue;
+        let n = points.len();
+        self.p = p;
+        self.r.resize(n, 0.0);
+        for c in &mut self.j {
+            c.resize(n, 0.0);
+        }
+        let r = &mut self.r[..n];
+        let [j0, j1, j2, j3, j4] = &mut self.j;
+        let (j0, j1, j2, j3, j4) = (
+            &mut j0[..n],
+            &mut j1[..n],
+            &mut j2[..n],
+            &mut j3[..n],
+            &mut j4[..n],
+        );
+        for i in 0..n {
+            let (d, g) = fe.distance_grad(points[i]);
+            r[i] = d;
+            j0[i] = g[0];
+            j1[i] = g[1];
+            j2[i] = g[2];
+            j3[i] = g[3];
+            j4[i] = g[4];
+        }
+        self.cost(w)
+    }
+
+    /// Weighted cost `sum w r^2` of the stored residuals.
+    fn cost(&self, w: &[f64]) -> f64 {
+        let n = self.r.len();
+        let (r, w) = (&self.r[..n], &w[..n]);
+        sum2(n, |i| w[i] * r[i] * r[i])
+    }
+
+    /// The weighted normal equations `J^T W J` and `-J^T W r`.
+    fn normal_equations(&self, w: &[f64]) -> ([[f64; 5]; 5], P5) {
+        let n = self.r.len();
+        let (w, r) = (&w[..n], &self.r[..n]);
+        let [j0, j1, j2, j3, j4] = &self.j;
+        let (j0, j1, j2, j3, j4) = (&j0[..n], &j1[..n], &j2[..n], &j3[..n], &j4[..n]);
+        // Two passes of ten weighted dot products each (two accumulators per product, even
+        // and odd points), so that the accumulators stay in registers.
+        let mut a = [[0.0f64; 2]; 10];
+        let mut b = [[0.0f64; 2]; 10];
+        let pairs = n / 2;
+        for i in 0..pairs {
+            for h in 0..2 {
+                let t = 2 * i + h;
+                let (x0, x1, x2, x3) = (j0[t], j1[t], j2[t], j3[t]);
+                let (w0, w1, w2, w3) = (w[t] * x0, w[t] * x1, w[t] * x2, w[t] * x3);
+                a[0][h] += w0 * x0;
+                a[1][h] += w1 * x0;
+                a[2][h] += w1 * x1;
+                a[3][h] += w2 * x0;
+                a[4][h] += w2 * x1;
+                a[5][h] += w2 * x2;
+                a[6][h] += w3 * x0;
+                a[7][h] += w3 * x1;
+                a[8][h] += w3 * x2;
+                a[9][h] += w3 * x3;
             }
-            let (r, j) = fe.distance_grad(*q);
-            for k in 0..5 {
+        }
+        for i in 0..pairs {
+            for h in 0..2 {
+                let t = 2 * i + h;
+                let (x0, x1, x2, x3, x4) = (j0[t], j1[t], j2[t], j3[t], j4[t]);
+                let (w4, wr) = (w[t] * x4, w[t] * r[t]);
+                b[0][h] += w4 * x0;
+                b[1][h] += w4 * x1;
+                b[2][h] += w4 * x2;
+                b[3][h] += w4 * x3;
+                b[4][h] += w4 * x4;
+                b[5][h] += wr * x0;
+                b[6][h] += wr * x1;
+                b[7][h] += wr * x2;
+                b[8][h] += wr * x3;
+                b[9][h] += wr * x4;
+            }
+        }
+        let mut a: [f64; 10] = std::array::from_fn(|m| a[m][0] + a[m][1]);
+        let mut b: [f64; 10] = std::array::from_fn(|m| b[m][0] + b[m][1]);
+        if n % 2 == 1 {
+            let t = n - 1;
+            let x = [j0[t], j1[t], j2[t], j3[t], j4[t]];
+            let mut m = 0;
+            for k in 0..4 {
                 for l in 0..=k {
-                    jtj[k][l] += wi * j[k] * j[l];
+                    a[m] += w[t] * x[k] * x[l];
+                    m += 1;
                 }
-                jtr[k] -= wi * r * j[k];
+            }
+            for l in 0..5 {
+                b[l] += w[t] * x[4] * x[l];
+                b[5 + l] += w[t] * r[t] * x[l];
             }
         }
-        for k in 0..5 {
-            for l in k + 1..5 {
-                jtj[k][l] = jtj[l][k];
+        let mut jtj = [[0.0f64; 5]; 5];
+        let mut m = 0;
+        for k in 0..4 {
+            for l in 0..=k {
+                jtj[k][l] = a[m];
+                jtj[l][k] = a[m];
+                m += 1;
             }
         }
+        for l in 0..5 {
+            jtj[4][l] = b[l];
+            jtj[l][4] = b[l];
+        }
+        let jtr = std::array::from_fn(|k| -b[5 + k]);
+        (jtj, jtr)
+    }
+}
+
+/// Convergence of the Levenberg-Marquardt iteration: every parameter step, in px (the angle
+/// step times the semi-major axis: the motion of the axis ends), below this. Far below the
+/// accuracy of the fit (~0.005 px on clean images); the next step would be smaller still.
+pub const CONVERGED_STEP_PX: f64 = 1e-5;
+
+/// Weighted Levenberg-Marquardt on the Sampson distances from `cur` (evaluated at its
+/// parameters); leaves the improved parameters and their evaluation in `cur`. `trial` is
+/// scratch space. Returns the number of evaluations.
+fn lm(points: &[[f64; 2]], w: &[f64], cur: &mut Eval, trial: &mut Eval, iters: usize) -> usize {
+    let mut lambda = 1e-3;
+    let mut c = cur.cost(w);
+    let mut evals = 0;
+    for _ in 0..iters {
+        let p = cur.p;
+        let (jtj, jtr) = cur.normal_equations(w);
         let mut improved = false;
+        let mut converged = false;
         // Marquardt damping with a floor relative to the largest diagonal entry, so that a
         // direction the data do not determine (the angle of a near-circle) stays damped.
         let dmax = (0..5).map(|k| jtj[k][k]).fold(0.0, f64::max);
@@ -255,36 +400,52 @@ fn lm(points: &[[f64; 2]], w: &[f64], start: Ellipse, iters: usize) -> Ellipse {
                 lambda *= 10.0;
                 continue;
             }
+            let small = delta.iter().take(4).all(|d| d.abs() < CONVERGED_STEP_PX)
+                && delta[4].abs() * p[2].max(p[3]) < CONVERGED_STEP_PX;
             let q: P5 = std::array::from_fn(|k| p[k] + delta[k]);
             if let Some(en) = from_params(&q) {
-                let cn = cost(&en);
+                let cn = trial.at(points, w, q, &en);
+                evals += 1;
                 if cn <= c {
-                    let small =
-                        delta.iter().take(4).all(|d| d.abs() < 1e-7) && delta[4].abs() < 1e-9;
-                    p = q;
-                    e = en;
+                    std::mem::swap(cur, trial);
                     c = cn;
                     lambda = (lambda * 0.3).max(1e-12);
-                    improved = !small;
+                    improved = true;
+                    converged = small;
                     break;
                 }
             }
+            if small {
+                // Not even a step this small lowers the cost: converged to rounding.
+                converged = true;
+                break;
+            }
             lambda *= 10.0;
         }
-        if !improved {
+        if !improved || converged {
             break;
         }
     }
-    e
+    evals
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// Median of non-negative values (reorders them). For non-negative floats the bit patterns
+/// order like the values (and like `total_cmp`), and integer comparisons are cheaper.
+fn median_abs(v: &mut [u64]) -> f64 {
     if v.is_empty() {
         return 0.0;
     }
     let mid = v.len() / 2;
-    let (_, m, _) = v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    *m
+    let (_, m, _) = v.select_nth_unstable(mid);
+    f64::from_bits(*m)
+}
+
+/// Tukey scale `c` (px) from the residuals: `tukey_c` times 1.4826 MAD, floored.
+fn tukey_cutoff(res: &[f64], buf: &mut Vec<u64>, opts: &RobustOptions) -> f64 {
+    buf.clear();
+    buf.extend(res.iter().map(|r| r.abs().to_bits()));
+    let scale = (1.4826 * median_abs(buf)).max(opts.min_scale_px);
+    opts.tukey_c * scale
 }
 
 /// Robust geometric fit of an ellipse to the points, starting from `start` (or the direct
@@ -306,41 +467,48 @@ pub fn fit_ellipse_robust(
     {
         return Err(ConicError::NonFinite { index });
     }
-    let mut e = match start {
+    let e = match start {
         Some(e) => e,
         None => fit_ellipse_direct(points)?,
     };
     let n = points.len();
     let mut w = vec![1.0; n];
-    let mut res: Vec<f64> = Vec::with_capacity(n);
+    let mut buf: Vec<u64> = Vec::with_capacity(n);
+    let mut cur = Eval::with_capacity(n);
+    let mut trial = Eval::with_capacity(n);
+    let p0 = params(&e);
+    let Some(e0) = from_params(&p0) else {
+        return Err(ConicError::NotAnEllipse);
+    };
+    cur.at(points, &w, p0, &e0);
     for round in 0..opts.rounds.max(1) {
-        res.clear();
-        let fe = Fast::new(&e);
-        res.extend(points.iter().map(|q| fe.distance(*q)));
-        let mut abs: Vec<f64> = res.iter().map(|r| r.abs()).collect();
-        let mad = median(&mut abs);
-        let scale = (1.4826 * mad).max(opts.min_scale_px);
-        let c = opts.tukey_c * scale;
-        for (wi, r) in w.iter_mut().zip(&res) {
+        let c = tukey_cutoff(&cur.r, &mut buf, opts);
+        let mut k = 0;
+        for (wi, r) in w.iter_mut().zip(&cur.r) {
             let u = r / c;
             *wi = if u.abs() < 1.0 {
+                k += 1;
                 (1.0 - u * u).powi(2)
             } else {
                 0.0
             };
         }
-        if w.iter().filter(|&&x| x > 0.0).count() < 6 {
+        if k < 6 {
             return Err(ConicError::Degenerate);
         }
-        e = lm(points, &w, e, if round == 0 { 20 } else { 8 });
+        lm(
+            points,
+            &w,
+            &mut cur,
+            &mut trial,
+            if round == 0 { 20 } else { 8 },
+        );
     }
-    let e = Ellipse::new(e.cu, e.cv, e.a, e.b, e.angle).ok_or(ConicError::NotAnEllipse)?;
-    // Final classification with the last scale.
-    let fe = Fast::new(&e);
-    let res: Vec<f64> = points.iter().map(|q| fe.distance(*q)).collect();
-    let mut abs: Vec<f64> = res.iter().map(|r| r.abs()).collect();
-    let scale = (1.4826 * median(&mut abs)).max(opts.min_scale_px);
-    let c = opts.tukey_c * scale;
+    let p = cur.p;
+    let e = Ellipse::new(p[0], p[1], p[2], p[3], p[4]).ok_or(ConicError::NotAnEllipse)?;
+    // Final classification with the last scale, from the residuals at the result.
+    let res = &cur.r;
+    let c = tukey_cutoff(res, &mut buf, opts);
     let inliers: Vec<bool> = res.iter().map(|r| r.abs() < c).collect();
     let k = inliers.iter().filter(|&&b| b).count();
     if k < 6 {
@@ -388,6 +556,35 @@ mod tests {
             }
         }
     }
+    #[test]
+    fn converges_on_exact_points_well_within_ten_step_tolerances() {
+        let truth = Ellipse::new(412.3, 301.7, 95.0, 80.0, -0.4).unwrap();
+        let pts: Vec<[f64; 2]> = (0..700)
+            .map(|i| truth.point_at(i as f64 * std::f64::consts::TAU / 700.0))
+            .collect();
+        let start = Ellipse::new(412.6, 301.5, 94.7, 80.4, -0.35).unwrap();
+        for rounds in [1, 2, 4] {
+            let opts = RobustOptions {
+                rounds,
+                ..Default::default()
+            };
+            let e = fit_ellipse_robust(&pts, Some(start), &opts)
+                .unwrap()
+                .ellipse;
+            let errs = [
+                e.cu - truth.cu,
+                e.cv - truth.cv,
+                e.a - truth.a,
+                e.b - truth.b,
+                (e.angle - truth.angle) * truth.a,
+            ];
+            assert!(
+                errs.iter().all(|d| d.abs() < 10.0 * CONVERGED_STEP_PX),
+                "{rounds}: {errs:?}"
+            );
+        }
+    }
+
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
