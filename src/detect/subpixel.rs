@@ -241,6 +241,30 @@ fn sample_profile(
     }
 }
 
+// Float to integer roundings of non-negative indices without the libm calls that `floor`,
+// `ceil` and `round` are on baseline x86-64; through i64, whose conversions are single
+// instructions (usize ones are not).
+
+/// `x.floor().max(0)`.
+#[inline]
+fn floor_pos(x: f64) -> usize {
+    (x as i64).max(0) as usize
+}
+
+/// `x.ceil().max(0)`.
+#[inline]
+fn ceil_pos(x: f64) -> usize {
+    let t = (x as i64).max(0);
+    (if (t as f64) < x { t + 1 } else { t }) as usize
+}
+
+/// `x.round()` (half away from zero) for `x >= 0`.
+#[inline]
+fn round_pos(x: f64) -> usize {
+    let t = (x as i64).max(0);
+    (if x - t as f64 >= 0.5 { t + 1 } else { t }) as usize
+}
+
 /// Sub-pixel edge points along the normals of `e`.
 ///
 /// Phase 1, per normal: signed profile, derivative peak, centroid of the positive derivative
@@ -259,6 +283,7 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
     let mut normals: Vec<Normal> = Vec::with_capacity(n);
     let half_w = p.window_px / STEP;
     let flank = (2.0 / STEP) as isize;
+    let hw = half_w.round() as isize;
     let frame = Frame::new(e);
     for (ct, st) in Anomalies::new(n) {
         let (c, q) = frame.at(ct, st);
@@ -269,35 +294,35 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
             continue;
         }
         let prof = &profiles[offset..offset + len];
-        // Central differences (the step is 0.5 px, so 2 STEP = 1) and their maximum; the
-        // last of equal maxima, as `Iterator::max_by` would give.
-        let (mut jmax, mut dmax) = (len - 1, 0.0);
+        // Central differences (the step is 0.5 px, so 2 STEP = 1) and their maximum (a
+        // select, not a branch: the flanks' noise makes branches unpredictable), at the last
+        // of equal maxima, as `Iterator::max_by` would give.
+        let mut dmax = 0.0;
         deriv[0] = 0.0;
         deriv[len - 1] = 0.0;
         for j in 1..len - 1 {
-            deriv[j] = (prof[j + 1] - prof[j - 1]) / (2.0 * STEP);
-        }
-        // Selects, not branches: the flanks' noise makes branches unpredictable.
-        for (j, &d) in deriv.iter().enumerate().take(len - 1).skip(1) {
-            let ge = d >= dmax;
-            dmax = if ge { d } else { dmax };
-            jmax = if ge { j } else { jmax };
+            let d = (prof[j + 1] - prof[j - 1]) / (2.0 * STEP);
+            deriv[j] = d;
+            dmax = if d > dmax { d } else { dmax };
         }
         if !(dmax > 0.0) {
             profiles.truncate(offset);
             continue;
         }
+        let jmax = deriv.iter().rposition(|&d| d == dmax).unwrap_or(0);
         let mut centre = jmax as f64;
         let mut ok = true;
         for _ in 0..2 {
-            let lo = (centre - half_w).ceil().max(0.0) as usize;
-            let hi = ((centre + half_w).floor() as usize).min(len - 1);
+            let lo = ceil_pos(centre - half_w);
+            let hi = floor_pos(centre + half_w).min(len - 1);
             let (mut sw, mut sj) = (0.0, 0.0);
-            for (j, &d) in deriv.iter().enumerate().take(hi + 1).skip(lo) {
+            let mut jf = lo as f64;
+            for &d in deriv.iter().take(hi + 1).skip(lo) {
                 // The positive part (adding an exact zero otherwise).
                 let d = if d > 0.0 { d } else { 0.0 };
                 sw += d;
-                sj += d * j as f64;
+                sj += d * jf;
+                jf += 1.0;
             }
             if sw <= 0.0 {
                 ok = false;
@@ -309,8 +334,7 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
             profiles.truncate(offset);
             continue;
         }
-        let hw = half_w.round() as isize;
-        let jc = centre.round() as isize;
+        let jc = round_pos(centre) as isize;
         let (a0, a1) = ((jc - hw - flank).max(0), (jc - hw).max(0));
         let (b0, b1) = (
             (jc + hw).min(len as isize - 1),
@@ -365,8 +389,8 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
         let prof = &profiles[nrm.offset..nrm.offset + len];
         // Only a crossing within +-half_w of the centroid is kept, and the nearest crossing
         // is within it when any is: the segments [k, k + 1) that can hold one suffice.
-        let k0 = (nrm.centre - half_w).floor().max(0.0) as usize;
-        let k1 = ((nrm.centre + half_w).floor().max(0.0) as usize).min(len - 2);
+        let k0 = floor_pos(nrm.centre - half_w);
+        let k1 = floor_pos(nrm.centre + half_w).min(len - 2);
         let mut best: Option<f64> = None;
         for k in k0..=k1 {
             let (p0, p1) = (prof[k], prof[k + 1]);
