@@ -30,7 +30,10 @@ fn main() -> ExitCode {
         let img = match GreyImage::load(path) {
             Ok(img) => img,
             Err(e) => {
-                println!("{}", serde_json::json!({"image": path, "error": e.to_string()}));
+                println!(
+                    "{}",
+                    serde_json::json!({"image": path, "error": e.to_string()})
+                );
                 failed = true;
                 continue;
             }

@@ -143,8 +143,12 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
         s3 += d2 * d2.transpose();
     }
     // S3 is the scatter of [x, y, 1]: singular exactly when the points are collinear.
-    let s3_eig = sym3::eigenvalues(&s3);
-    let (s3_min, s3_max) = (s3_eig[2], s3_eig[0]);
+    // With the points centred, S3 = [[Sxx, Sxy, 0], [Sxy, Syy, 0], [0, 0, n]] up to
+    // rounding: its eigenvalues are n and those of the 2x2 scatter (closed form).
+    let (sxx, sxy, syy) = (s3[(0, 0)], s3[(0, 1)], s3[(1, 1)]);
+    let root = ((sxx - syy).powi(2) + 4.0 * sxy * sxy).sqrt();
+    let (l_hi, l_lo) = (0.5 * (sxx + syy + root), 0.5 * (sxx + syy - root));
+    let (s3_min, s3_max) = (l_lo.min(n), l_hi.max(n));
     if !(s3_min > 1e-10 * s3_max) {
         return Err(ConicError::Degenerate);
     }
@@ -154,12 +158,21 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
     let m = 0.5 * (m + m.transpose());
     let c1 = Matrix3::new(0.0, 0.0, 2.0, 0.0, -1.0, 0.0, 2.0, 0.0, 0.0);
 
-    let m_values = sym3::eigenvalues(&m);
-    let (m_min, m_max) = (m_values[2], m_values[0]);
-    if !(m_max > 0.0) {
-        return Err(ConicError::Degenerate);
-    }
-    let a1 = if m_min <= 1e-13 * m_max {
+    // Is M singular to working precision (smallest eigenvalue <= 1e-13 of the largest)?
+    // For a positive semi-definite M, lambda_min >= det / tr^2 and lambda_max <= tr, so
+    // det > 1e-13 tr^3 proves that it is not without the eigenvalues (the common case).
+    let (tr, det) = (m.trace(), m.determinant());
+    let singular = if tr > 0.0 && det > 1e-13 * tr * tr * tr {
+        false
+    } else {
+        let m_values = sym3::eigenvalues(&m);
+        let (m_min, m_max) = (m_values[2], m_values[0]);
+        if !(m_max > 0.0) {
+            return Err(ConicError::Degenerate);
+        }
+        m_min <= 1e-13 * m_max
+    };
+    let a1 = if singular {
         // Exact conic through the points: the null vector of M (nalgebra's iterative solver:
         // the null space may be more than one-dimensional).
         let m_eig = SymmetricEigen::new(m);

@@ -441,7 +441,10 @@ mod tests {
         lattice.sort_by(f32::total_cmp);
         let exact = lattice[lattice.len() / 2];
         let got = reference_level(&img);
-        assert!((got - exact).abs() <= 190.0 / 4096.0 * 2.0, "{got} vs {exact}");
+        assert!(
+            (got - exact).abs() <= 190.0 / 4096.0 * 2.0,
+            "{got} vs {exact}"
+        );
     }
 
     #[test]

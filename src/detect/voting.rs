@@ -32,10 +32,30 @@ pub struct Vote {
     pub candidates: usize,
 }
 
+/// The vote test: is the Sampson distance `|f / |grad f||` of the point at most `eps_d`?
+/// Evaluated as `f^2 <= eps_d^2 |grad f|^2`, without the square root and the division (the
+/// same test up to rounding; a point at the centre, where the gradient vanishes, never
+/// votes).
+fn voter_test(e: &Ellipse, eps_d: f64) -> impl Fn([f64; 2]) -> bool {
+    let (s, c) = e.angle.sin_cos();
+    let (cu, cv) = (e.cu, e.cv);
+    let (ia2, ib2) = (1.0 / (e.a * e.a), 1.0 / (e.b * e.b));
+    // |grad f|^2 = 4 (x^2/a^4 + y^2/b^4).
+    let k = 4.0 * eps_d * eps_d;
+    move |p: [f64; 2]| {
+        let (du, dv) = (p[0] - cu, p[1] - cv);
+        let x = c * du + s * dv;
+        let y = -s * du + c * dv;
+        let (xx, yy) = (x * x * ia2, y * y * ib2);
+        let f = xx + yy - 1.0;
+        f * f <= k * (xx * ia2 + yy * ib2)
+    }
+}
+
 /// Counts the points within `eps_d` of the ellipse.
 pub fn count_votes(e: &Ellipse, points: &[[f64; 2]], eps_d: f64) -> usize {
-    let d = e.sampson_fn();
-    points.iter().filter(|p| d(**p).abs() <= eps_d).count()
+    let votes = voter_test(e, eps_d);
+    points.iter().filter(|p| votes(**p)).count()
 }
 
 /// The votes for `e` when there is no best yet (`to_beat = None`) or when they are more
@@ -47,7 +67,7 @@ fn count_votes_beating(
     eps_d: f64,
     to_beat: Option<usize>,
 ) -> Option<usize> {
-    let d = e.sampson_fn();
+    let votes = voter_test(e, eps_d);
     let n = points.len();
     // With `votes > to_beat`, at most `n - to_beat - 1` points may miss.
     let miss_limit = match to_beat {
@@ -55,13 +75,13 @@ fn count_votes_beating(
         Some(b) if b >= n => return None,
         Some(b) => n - b,
     };
+    // Counted in blocks (a branch-free inner loop the compiler vectorises), the limit
+    // checked after each block.
     let mut misses = 0;
-    for p in points {
-        if d(*p).abs() > eps_d {
-            misses += 1;
-            if misses >= miss_limit {
-                return None;
-            }
+    for block in points.chunks(16) {
+        misses += block.iter().filter(|p| !votes(**p)).count();
+        if misses >= miss_limit {
+            return None;
         }
     }
     Some(n - misses)
@@ -102,12 +122,8 @@ pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote
         }
     }
     let (e, votes) = best?;
-    let d = e.sampson_fn();
-    let voters: Vec<[f64; 2]> = points
-        .iter()
-        .filter(|p| d(**p).abs() <= eps_d)
-        .copied()
-        .collect();
+    let is_voter = voter_test(&e, eps_d);
+    let voters: Vec<[f64; 2]> = points.iter().filter(|p| is_voter(**p)).copied().collect();
     let refined = fit_ellipse_direct(&voters).unwrap_or(e);
     let refined_votes = count_votes(&refined, points, eps_d);
     let (ellipse, votes) = if refined_votes >= votes {
