@@ -129,19 +129,38 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
         return Err(ConicError::Degenerate);
     }
     let s = std::f64::consts::SQRT_2 / mean_dist;
-    // Scatter matrices S1 = D1^T D1, S2 = D1^T D2, S3 = D2^T D2.
-    let mut s1 = Matrix3::<f64>::zeros();
-    let mut s2 = Matrix3::<f64>::zeros();
-    let mut s3 = Matrix3::<f64>::zeros();
+    // Scatter matrices S1 = D1^T D1, S2 = D1^T D2, S3 = D2^T D2 with D1 rows
+    // [x^2, xy, y^2] and D2 rows [x, y, 1]: their entries are the 14 moments
+    // sum x^i y^j (1 <= i + j <= 4) and n.
+    let mut mom = [0.0f64; 14];
     for p in points {
         let x = (p[0] - mu) * s;
         let y = (p[1] - mv) * s;
-        let d1 = Vector3::new(x * x, x * y, y * y);
-        let d2 = Vector3::new(x, y, 1.0);
-        s1 += d1 * d1.transpose();
-        s2 += d1 * d2.transpose();
-        s3 += d2 * d2.transpose();
+        let (xx, xy, yy) = (x * x, x * y, y * y);
+        let terms = [
+            xx * xx,
+            xx * xy,
+            xx * yy,
+            xy * yy,
+            yy * yy, // degree 4
+            xx * x,
+            xx * y,
+            x * yy,
+            y * yy, // degree 3
+            xx,
+            xy,
+            yy, // degree 2
+            x,
+            y, // degree 1
+        ];
+        for (m, t) in mom.iter_mut().zip(terms) {
+            *m += t;
+        }
     }
+    let [x4, x3y, x2y2, xy3, y4, x3, x2y, xy2, y3, x2, xy, y2, x1, y1] = mom;
+    let s1 = Matrix3::new(x4, x3y, x2y2, x3y, x2y2, xy3, x2y2, xy3, y4);
+    let s2 = Matrix3::new(x3, x2y, x2, x2y, xy2, xy, xy2, y3, y2);
+    let s3 = Matrix3::new(x2, xy, x1, xy, y2, y1, x1, y1, n);
     // S3 is the scatter of [x, y, 1]: singular exactly when the points are collinear.
     // With the points centred, S3 = [[Sxx, Sxy, 0], [Sxy, Syy, 0], [0, 0, n]] up to
     // rounding: its eigenvalues are n and those of the 2x2 scatter (closed form).
