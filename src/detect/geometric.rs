@@ -63,12 +63,14 @@ impl Default for RobustOptions {
 /// Parameter vector `(cu, cv, a, b, angle)`.
 type P5 = [f64; 5];
 
+#[inline(always)]
 fn params(e: &Ellipse) -> P5 {
     [e.cu, e.cv, e.a, e.b, e.angle]
 }
 
 /// Solves the symmetric positive definite 5x5 system `a x = b` by Cholesky; `None` when `a`
 /// is not positive definite to working precision.
+#[inline(always)]
 fn solve_spd(a: &[[f64; 5]; 5], b: &P5) -> Option<P5> {
     let mut l = [[0.0f64; 5]; 5];
     for i in 0..5 {
@@ -106,6 +108,7 @@ fn solve_spd(a: &[[f64; 5]; 5], b: &P5) -> Option<P5> {
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
+#[inline(always)]
 fn from_params(p: &P5) -> Option<Ellipse> {
     // Keep the raw axis order during iteration; canonicalise only at the end.
     if !(p.iter().all(|x| x.is_finite()) && p[2] > 0.0 && p[3] > 0.0) {
@@ -180,7 +183,7 @@ impl Fast {
     /// coordinates, `dd/dp = Dx dx/dp + Dy dy/dp` with `Dx = (fx - d gx) / g`,
     /// `fx = 2x / a^2`, `gx = 4x / (a^4 g)` (and y alike); the axes enter directly:
     /// `dd/da = (-2x^2 / a^3 + d 8x^2 / (a^5 g)) / g`, and `dd/db` alike.
-    #[inline]
+    #[inline(always)]
     fn distance_grad(&self, p: [f64; 2]) -> (f64, P5) {
         let (du, dv) = (p[0] - self.cu, p[1] - self.cv);
         let (s, c) = (self.s, self.c);
@@ -244,6 +247,7 @@ impl Eval {
     }
 
     /// Evaluates at `p` (a valid ellipse `e`) and returns the weighted cost `sum w r^2`.
+    #[inline(always)]
     fn at(&mut self, points: &[[f64; 2]], w: &[f64], p: P5, e: &Ellipse) -> f64 {
         let fe = Fast::new(e);
         let n = points.len();
@@ -368,6 +372,7 @@ pub const CONVERGED_STEP_PX: f64 = 1e-5;
 /// Weighted Levenberg-Marquardt on the Sampson distances from `cur` (evaluated at its
 /// parameters); leaves the improved parameters and their evaluation in `cur`. `trial` is
 /// scratch space. Returns the number of evaluations.
+#[inline(always)]
 fn lm(points: &[[f64; 2]], w: &[f64], cur: &mut Eval, trial: &mut Eval, iters: usize) -> usize {
     let mut lambda = 1e-3;
     let mut c = cur.cost(w);
@@ -431,6 +436,7 @@ fn lm(points: &[[f64; 2]], w: &[f64], cur: &mut Eval, trial: &mut Eval, iters: u
 
 /// Median of non-negative values (reorders them). For non-negative floats the bit patterns
 /// order like the values (and like `total_cmp`), and integer comparisons are cheaper.
+#[inline(always)]
 fn median_abs(v: &mut [u64]) -> f64 {
     if v.is_empty() {
         return 0.0;
@@ -441,6 +447,7 @@ fn median_abs(v: &mut [u64]) -> f64 {
 }
 
 /// Tukey scale `c` (px) from the residuals: `tukey_c` times 1.4826 MAD, floored.
+#[inline(always)]
 fn tukey_cutoff(res: &[f64], buf: &mut Vec<u64>, opts: &RobustOptions) -> f64 {
     buf.clear();
     buf.extend(res.iter().map(|r| r.abs().to_bits()));
@@ -451,6 +458,18 @@ fn tukey_cutoff(res: &[f64], buf: &mut Vec<u64>, opts: &RobustOptions) -> f64 {
 /// Robust geometric fit of an ellipse to the points, starting from `start` (or the direct
 /// least-squares fit when `None`).
 pub fn fit_ellipse_robust(
+    points: &[[f64; 2]],
+    start: Option<Ellipse>,
+    opts: &RobustOptions,
+) -> Result<RobustFit, ConicError> {
+    super::avx2::with_avx2(
+        #[inline(always)]
+        || fit_robust_impl(points, start, opts),
+    )
+}
+
+#[inline(always)]
+fn fit_robust_impl(
     points: &[[f64; 2]],
     start: Option<Ellipse>,
     opts: &RobustOptions,
@@ -587,6 +606,31 @@ mod tests {
 
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn baseline_and_avx2_builds_agree() {
+        let truth = Ellipse::new(300.0, 250.0, 120.0, 90.0, 0.4).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let pts: Vec<[f64; 2]> = (0..700)
+            .map(|i| {
+                let p = truth.point_at(i as f64 * std::f64::consts::TAU / 700.0);
+                let d: f64 = if i % 50 == 0 {
+                    3.0
+                } else {
+                    rng.random_range(-0.1..0.1)
+                };
+                [p[0] + d, p[1] - d]
+            })
+            .collect();
+        let opts = RobustOptions::default();
+        let chosen = fit_ellipse_robust(&pts, None, &opts).unwrap();
+        let baseline = fit_robust_impl(&pts, None, &opts).unwrap();
+        let (a, b) = (chosen.ellipse, baseline.ellipse);
+        for (x, y) in [(a.cu, b.cu), (a.cv, b.cv), (a.a, b.a), (a.b, b.b)] {
+            assert!((x - y).abs() < 1e-9, "{a:?} vs {b:?}");
+        }
+        assert_eq!(chosen.inliers, baseline.inliers);
+    }
 
     #[test]
     fn rejects_a_burr_that_biases_the_direct_fit() {

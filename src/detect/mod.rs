@@ -20,6 +20,7 @@
 // `!(x > 0.0)` is the NaN-safe form of the checks on fitted values: NaN must fail them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+mod avx2;
 pub mod conic;
 pub mod contours;
 pub mod ellipse;

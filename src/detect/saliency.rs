@@ -103,26 +103,10 @@ pub fn downsample(img: &GreyImage, f: usize) -> FloatImage {
 /// the same code is compiled a second time for AVX2 (twice the vector width of the SSE2
 /// baseline) and chosen at run time.
 pub fn downsample_with_range(img: &GreyImage, f: usize) -> (FloatImage, GreyRange) {
-    with_avx2(
+    super::avx2::with_avx2(
         #[inline(always)]
         || downsample_with_range_portable(img, f),
     )
-}
-
-/// Runs `f` compiled for AVX2 when the CPU has it (x86-64), else as compiled. `f` and what
-/// it calls must be `#[inline(always)]` so that the AVX2 copy is the one that runs.
-#[inline(always)]
-pub(crate) fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        #[target_feature(enable = "avx2")]
-        fn run<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
-        // SAFETY: the CPU supports AVX2, checked on the line above.
-        return unsafe { run(f) };
-    }
-    f()
 }
 
 #[inline(always)]
@@ -317,7 +301,7 @@ pub fn reference_level(img: &FloatImage) -> f32 {
 /// all-zero map.
 pub fn frequency_tuned(img: &FloatImage) -> ByteImage {
     let mean = reference_level(img);
-    with_avx2(
+    super::avx2::with_avx2(
         #[inline(always)]
         || frequency_tuned_impl(img, mean),
     )
