@@ -1,16 +1,20 @@
-//! Stage 2a: border following (Suzuki & Abe 1985) on a binary image, through
-//! `imageproc::contours::find_contours`.
+//! Stage 2a: border following (Suzuki & Abe 1985, "Topological structural analysis of
+//! digitized binary images by border following", CVGIP 30:32-46, Algorithm 1) on a binary
+//! image surrounded by background.
 //!
-//! Checked against the paper's algorithm: imageproc 0.27 starts an *outer* border only at a
+//! Written here rather than taken from `imageproc::contours::find_contours`, which the
+//! tests keep as the reference: imageproc 0.27 starts an *outer* border only at a
 //! foreground pixel whose left neighbour is background *inside* the image (`x > 0`), and a
-//! hole border only where `x + 1 < width`; Suzuki & Abe treat the frame outside the image as
-//! background. A region touching the left image edge would therefore lose its outer border
-//! (or be reported through a wrong start pixel). This wrapper pads the image with a
-//! one-pixel background frame before following and shifts the points back, which restores
-//! the algorithm as published. The test `region_at_left_edge_keeps_its_border` checks it.
+//! hole border only where `x + 1 < width`, whereas Suzuki & Abe treat the frame outside the
+//! image as background (a region touching the left edge would lose its outer border); and
+//! it reads pixels through `get_pixel`, rotates a `VecDeque` of directions at every step and
+//! costs about 0.1 ms on a 324x241 map. This module pads the image with a one-pixel
+//! background frame (the algorithm as published), follows borders on linear indices with
+//! the eight neighbour offsets, and gives the same borders in the same order with the same
+//! parents as imageproc on the padded image (test
+//! `same_borders_as_imageproc_on_random_images`).
 
 use super::saliency::ByteImage;
-use image::GrayImage;
 
 /// One border of an 8-connected foreground region, in pixel coordinates of the binary image.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,33 +59,120 @@ impl Contour {
     }
 }
 
-/// All borders of the foreground (non-zero) regions of a binary image.
+/// All borders of the foreground (non-zero) regions of a binary image, in the raster
+/// order of their start pixels; `parent` as in Suzuki & Abe's border hierarchy.
 //= spec/detector.md#contours
 //# Contours MUST be found by Suzuki-Abe border following on the binary image surrounded by
 //# background, so that regions touching the image edge keep their borders.
 pub fn find_contours(binary: &ByteImage) -> Vec<Contour> {
     let (w, h) = (binary.width, binary.height);
     let pw = w + 2;
-    let mut buf = vec![0u8; pw * (h + 2)];
-    for (out, row) in buf
+    // Suzuki & Abe's f(i, j): 0 background, 1 foreground, +-NBD once on a border.
+    let mut f = vec![0i32; pw * (h + 2)];
+    for (out, row) in f
         .chunks_exact_mut(pw)
         .skip(1)
-        .zip(binary.data.chunks_exact(w))
+        .zip(binary.data.chunks_exact(w.max(1)))
     {
         for (o, &x) in out[1..=w].iter_mut().zip(row) {
-            *o = if x != 0 { 255 } else { 0 };
+            *o = i32::from(x != 0);
         }
     }
-    let padded = GrayImage::from_raw(pw as u32, h as u32 + 2, buf)
-        .expect("buffer of (w + 2) x (h + 2) bytes");
-    imageproc::contours::find_contours::<i32>(&padded)
-        .into_iter()
-        .map(|c| Contour {
-            points: c.points.iter().map(|p| [p.x - 1, p.y - 1]).collect(),
-            outer: c.border_type == imageproc::contours::BorderType::Outer,
-            parent: c.parent,
-        })
-        .collect()
+    let s = pw as isize;
+    // Neighbour offsets clockwise on the screen (v down), starting west; EAST is index 4.
+    let dirs: [isize; 8] = [-1, -s - 1, -s, -s + 1, 1, s + 1, s, s - 1];
+    const EAST: usize = 4;
+    let dir_index = |d: isize| dirs.iter().position(|&x| x == d).unwrap_or(0);
+    let step = |i: usize, k: usize| i.wrapping_add_signed(dirs[k]);
+    let coords = |i: usize| [(i % pw) as i32 - 1, (i / pw) as i32 - 1];
+    let mut contours: Vec<Contour> = Vec::new();
+    let mut nbd = 1i32;
+    for y in 1..=h {
+        let mut lnbd = 1i32;
+        for x in 1..=w {
+            let i = y * pw + x;
+            let fij = f[i];
+            if fij == 0 {
+                continue;
+            }
+            // (1) Start of an outer border, of a hole border, or neither.
+            let start = if fij == 1 && f[i - 1] == 0 {
+                Some((i - 1, true))
+            } else if fij >= 1 && f[i + 1] == 0 {
+                if fij > 1 {
+                    lnbd = fij;
+                }
+                Some((i + 1, false))
+            } else {
+                None
+            };
+            if let Some((adjacent, outer)) = start {
+                nbd += 1;
+                // (2) The parent from the type of the last border met on this row.
+                let parent = if lnbd > 1 {
+                    let k = (lnbd - 2) as usize;
+                    if outer != contours[k].outer {
+                        Some(k)
+                    } else {
+                        contours[k].parent
+                    }
+                } else {
+                    None
+                };
+                let mut points = Vec::new();
+                // (3.1) Clockwise from the adjacent background pixel, the first non-zero.
+                let d0 = dir_index(adjacent as isize - i as isize);
+                let first = (0..8).map(|k| (d0 + k) % 8).find(|&k| f[step(i, k)] != 0);
+                match first {
+                    None => {
+                        // An isolated pixel.
+                        points.push(coords(i));
+                        f[i] = -nbd;
+                    }
+                    Some(k1) => {
+                        let i1 = step(i, k1);
+                        let (mut i2, mut i3) = (i1, i);
+                        loop {
+                            points.push(coords(i3));
+                            // (3.3) Counter-clockwise from the neighbour after i2.
+                            let mut k = dir_index(i2 as isize - i3 as isize);
+                            let mut east_is_background = false;
+                            let i4 = loop {
+                                k = (k + 7) % 8;
+                                let j = step(i3, k);
+                                if f[j] != 0 {
+                                    break j;
+                                }
+                                east_is_background |= k == EAST;
+                            };
+                            // (3.4) Mark the border pixel.
+                            if east_is_background {
+                                f[i3] = -nbd;
+                            } else if f[i3] == 1 {
+                                f[i3] = nbd;
+                            }
+                            // (3.5) Back at the start: done.
+                            if i4 == i && i3 == i1 {
+                                break;
+                            }
+                            i2 = i3;
+                            i3 = i4;
+                        }
+                    }
+                }
+                contours.push(Contour {
+                    points,
+                    outer,
+                    parent,
+                });
+            }
+            // (4) The last border met on this row.
+            if f[i] != 1 {
+                lnbd = f[i].abs();
+            }
+        }
+    }
+    contours
 }
 
 #[cfg(test)]
@@ -127,6 +218,72 @@ mod tests {
         hole.sort();
         assert_eq!(hole, vec![[2, 3], [3, 2], [3, 4], [4, 3]]);
         assert_eq!(c[0].area(), 16.0);
+    }
+
+    /// imageproc's border following on the image padded with a background frame, points
+    /// shifted back: the reference this module must reproduce.
+    fn imageproc_reference(binary: &ByteImage) -> Vec<Contour> {
+        let (w, h) = (binary.width, binary.height);
+        let mut padded = image::GrayImage::new(w as u32 + 2, h as u32 + 2);
+        for v in 0..h {
+            for u in 0..w {
+                if binary.data[v * w + u] != 0 {
+                    padded.put_pixel(u as u32 + 1, v as u32 + 1, image::Luma([255]));
+                }
+            }
+        }
+        imageproc::contours::find_contours::<i32>(&padded)
+            .into_iter()
+            .map(|c| Contour {
+                points: c.points.iter().map(|p| [p.x - 1, p.y - 1]).collect(),
+                outer: c.border_type == imageproc::contours::BorderType::Outer,
+                parent: c.parent,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn same_borders_as_imageproc_on_random_images() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for trial in 0..300 {
+            let (w, h) = (rng.random_range(1..40), rng.random_range(1..30));
+            // Blobs of several densities: speckle, rings, nested holes, edge contact.
+            let density: f64 = [0.1, 0.3, 0.5, 0.7, 0.9][trial % 5];
+            let data = (0..w * h)
+                .map(|_| if rng.random_bool(density) { 255 } else { 0 })
+                .collect();
+            let b = ByteImage {
+                width: w,
+                height: h,
+                data,
+            };
+            assert_eq!(
+                find_contours(&b),
+                imageproc_reference(&b),
+                "trial {trial} {w}x{h}"
+            );
+        }
+        // Nested discs (outer, hole, outer inside the hole, ...).
+        let (w, h) = (60, 50);
+        let data = (0..w * h)
+            .map(|i| {
+                let r = ((i % w) as f64 - 30.0).hypot((i / w) as f64 - 25.0);
+                if (r as usize / 4) % 2 == 0 {
+                    255
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let b = ByteImage {
+            width: w,
+            height: h,
+            data,
+        };
+        let c = find_contours(&b);
+        assert!(c.len() > 6);
+        assert_eq!(c, imageproc_reference(&b));
     }
 
     #[test]
