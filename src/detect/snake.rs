@@ -192,6 +192,86 @@ impl<'a> BoxGradient<'a> {
     }
 }
 
+/// One point's visit: its neighbours and the iteration's constants.
+struct Visit {
+    prev: [i64; 2],
+    cur: [i64; 2],
+    next: [i64; 2],
+    d_mean: f64,
+    r: i64,
+    floor: f32,
+}
+
+impl Visit {
+    /// The index of the candidate the point moves to (the centre when none is a strict
+    /// improvement), given the image magnitudes `e_img` at the candidates `offsets`;
+    /// `e_cont` and `energy` are scratch of the same length.
+    #[inline(always)]
+    fn best(
+        &self,
+        p: &SnakeParams,
+        offsets: &[[i64; 2]],
+        e_img: &[f32],
+        e_cont: &mut [f64],
+        energy: &mut [f64],
+        dist: &impl Fn(i64, i64) -> f64,
+    ) -> usize {
+        let (prev, cur, next) = (self.prev, self.cur, self.next);
+        let centre = offsets.len() / 2;
+        let (pu, pv) = (cur[0] - prev[0], cur[1] - prev[1]);
+        let (bu, bv) = (
+            prev[0] - 2 * cur[0] + next[0],
+            prev[1] - 2 * cur[1] + next[1],
+        );
+        // Maxima in four interleaved lanes (max is exact: the order does not matter).
+        let mut mc = [0f64; 4];
+        for (j, (o, ec)) in offsets.iter().zip(e_cont.iter_mut()).enumerate() {
+            let c = (self.d_mean - dist(pu + o[0], pv + o[1])).abs();
+            *ec = c;
+            mc[j % 4] = mc[j % 4].max(c);
+        }
+        let max_cont = mc[0].max(mc[1]).max(mc[2].max(mc[3])).max(1e-12);
+        // |b - 2 o|^2 is largest at the offset of largest |component| opposite to b.
+        let (eu, ev) = (bu.abs() + 2 * self.r, bv.abs() + 2 * self.r);
+        let max_curv = match eu * eu + ev * ev {
+            0 => 1e-12,
+            m => m as f64,
+        };
+        let (gmin, gmax) = e_img
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        let grange = f64::from((gmax - gmin).max(self.floor));
+        // The normalised weights (multiplications instead of divisions in the loop).
+        let (wc, wk, wi) = (p.alpha / max_cont, p.beta / max_curv, p.gamma / grange);
+        for (((e, &c), o), &g) in energy.iter_mut().zip(&*e_cont).zip(offsets).zip(e_img) {
+            let (cu, cv) = (bu - 2 * o[0], bv - 2 * o[1]);
+            let curv = (cu * cu + cv * cv) as f64;
+            *e = wc * c + wk * curv + wi * f64::from(gmin - g);
+        }
+        // Start from the current point; only a strict improvement moves it. No candidate
+        // is one unless the smallest energy is.
+        let threshold = energy[centre] - 1e-12;
+        let mut lo = [f64::INFINITY; 4];
+        for (j, &e) in energy.iter().enumerate() {
+            if j != centre {
+                lo[j % 4] = lo[j % 4].min(e);
+            }
+        }
+        if !(lo[0].min(lo[1]).min(lo[2].min(lo[3])) < threshold) {
+            return centre;
+        }
+        let mut best = (energy[centre], centre);
+        for (j, &e) in energy.iter().enumerate() {
+            if j != centre && e < best.0 - 1e-12 {
+                best = (e, j);
+            }
+        }
+        best.1
+    }
+}
+
 /// Evolves the greedy snake from the ellipse on the image.
 pub fn evolve(img: &GreyImage, init: &Ellipse, p: &SnakeParams) -> Snake {
     let n = ((init.perimeter() / p.spacing_px).round() as usize).max(16);
@@ -239,7 +319,8 @@ pub fn evolve(img: &GreyImage, init: &Ellipse, p: &SnakeParams) -> Snake {
     let mut win = vec![0f32; n * nn];
     let mut win_at = vec![[i64::MIN, i64::MIN]; n];
     let mut e_cont = vec![0f64; nn];
-    let mut e_curv = vec![0i64; nn];
+    let mut e_all = vec![0f64; nn];
+    let offsets9: Option<[[i64; 2]; 9]> = offsets.clone().try_into().ok();
     let mut iterations = 0;
     let mut converged = false;
     while iterations < p.max_iterations {
@@ -261,48 +342,24 @@ pub fn evolve(img: &GreyImage, init: &Ellipse, p: &SnakeParams) -> Snake {
                 grad.neighbourhood(cur[0], cur[1], r, e_img);
                 win_at[i] = cur;
             }
-            let e_img = &*e_img;
-            let (pu, pv) = (cur[0] - prev[0], cur[1] - prev[1]);
-            let (bu, bv) = (
-                prev[0] - 2 * cur[0] + next[0],
-                prev[1] - 2 * cur[1] + next[1],
-            );
-            let mut max_cont = 0f64;
-            let mut max_curv = 0i64;
-            for ((o, ec), ek) in offsets.iter().zip(&mut e_cont).zip(&mut e_curv) {
-                let c = (d_mean - dist(pu + o[0], pv + o[1])).abs();
-                *ec = c;
-                max_cont = max_cont.max(c);
-                let (cu, cv) = (bu - 2 * o[0], bv - 2 * o[1]);
-                *ek = cu * cu + cv * cv;
-                max_curv = max_curv.max(*ek);
-            }
-            let max_cont = max_cont.max(1e-12);
-            let max_curv = if max_curv == 0 {
-                1e-12
-            } else {
-                max_curv as f64
+            let at = Visit {
+                prev,
+                cur,
+                next,
+                d_mean,
+                r,
+                floor,
             };
-            let (gmin, gmax) = e_img
-                .iter()
-                .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
-            let grange = f64::from((gmax - gmin).max(floor));
-            // The normalised weights (multiplications instead of divisions in the loop).
-            let (wc, wk, wi) = (p.alpha / max_cont, p.beta / max_curv, p.gamma / grange);
-            let energy =
-                |j: usize| wc * e_cont[j] + wk * e_curv[j] as f64 + wi * f64::from(gmin - e_img[j]);
-            // Start from the current point; only a strict improvement moves it.
-            let mut best = (energy(centre), centre);
-            for j in (0..nn).filter(|&j| j != centre) {
-                let e = energy(j);
-                if e < best.0 - 1e-12 {
-                    best = (e, j);
+            // The 3x3 neighbourhood with arrays of constant length (the loops unroll).
+            let j = match &offsets9 {
+                Some(o9) => {
+                    let (mut c9, mut e9) = ([0f64; 9], [0f64; 9]);
+                    at.best(p, o9, &win[i * 9..i * 9 + 9], &mut c9, &mut e9, &dist)
                 }
-            }
-            if best.1 != centre {
-                let o = offsets[best.1];
+                None => at.best(p, &offsets, e_img, &mut e_cont, &mut e_all, &dist),
+            };
+            if j != centre {
+                let o = offsets[j];
                 pts[i] = [cur[0] + o[0], cur[1] + o[1]];
                 moved += 1;
             }
