@@ -154,7 +154,7 @@ impl<'a> BoxGradient<'a> {
                 sd += d[x];
             }
             let mut sq = [0f64; L];
-            for ox in 0..s {
+            for (ox, q) in sq.iter_mut().enumerate().take(s) {
                 let x = ox + K;
                 let (ptr, pdr) = if x + K + 1 < p {
                     (pt[x + K + 1], pd[x + K + 1])
@@ -163,7 +163,7 @@ impl<'a> BoxGradient<'a> {
                 };
                 let gu = i64::from((ptr - pt[x + 1]) - (pt[x] - pt[x - K]));
                 let gv = i64::from(pdr - pd[x - K]);
-                sq[ox] = (gu * gu + gv * gv) as f64;
+                *q = (gu * gu + gv * gv) as f64;
             }
             for (o, &q) in out[oy * s..(oy + 1) * s].iter_mut().zip(&sq) {
                 *o = (q.sqrt() / COUNT) as f32;
