@@ -222,7 +222,7 @@ pub struct DetectorParams {
     /// Half-width of the edge centroid window on a profile (px, default 2.5). > 0.
     pub subpixel_window_px: f64,
     /// Sub-pixel passes: edges along the normals of the snake's ellipse, then of the previous
-    /// pass's fit (default 2). 1..=4.
+    /// pass's fit (default 2); passes before the last use every second normal. 1..=4.
     pub subpixel_passes: usize,
     /// Tukey constant of the robust fit in robust standard deviations (default 4.685).
     pub tukey_c: f64,
@@ -768,6 +768,10 @@ fn saliency_snake(
     Ok((e, rms, frac))
 }
 
+/// Spacing of the normals of the sub-pixel passes before the last, in units of
+/// `subpixel_spacing_px`.
+const COARSE_SPACING: f64 = 2.0;
+
 /// Sub-pixel refinement from an ellipse near the edge.
 //= spec/detector.md#sub-pixel-refinement
 //# Edge points MUST be located along the ellipse normals from the grey-level profile, and the
@@ -790,8 +794,12 @@ fn refine_subpixel(
         } else {
             cfg.p.subpixel_search_px.min(cfg.p.subpixel_window_px + 1.5)
         };
+        // Coarse to fine: a pass before the last only places the last pass's normals, so
+        // it takes every second normal (half the cost; the last pass sets the accuracy).
+        let last = pass + 1 == cfg.p.subpixel_passes;
+        let spacing = cfg.p.subpixel_spacing_px * if last { 1.0 } else { COARSE_SPACING };
         let params = subpixel::SubpixelParams {
-            spacing_px: cfg.p.subpixel_spacing_px,
+            spacing_px: spacing,
             search_px: search,
             window_px: cfg.p.subpixel_window_px,
         };
