@@ -296,6 +296,17 @@ pub fn reference_level(img: &FloatImage) -> f32 {
     median(&lattice)
 }
 
+/// `y` in `0 ..= 255` (to rounding) rounded to the nearest integer, ties to even, by the
+/// float-addition trick: adding `1.5 * 2^23` leaves the integer part in the low mantissa
+/// bits. Plain arithmetic, so the map's loop vectorises; Rust's saturating `as u8` is
+/// compiled element by element and was more than half of the map's time.
+#[inline(always)]
+fn round_to_level(y: f32) -> u8 {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
+    let y = y.clamp(0.0, 255.0);
+    ((y + MAGIC).to_bits() & 0xFF) as u8
+}
+
 /// The frequency-tuned saliency map of a (downsampled) image, normalised to 0..=255
 /// (min -> 0, max -> 255), with the median as reference level. A constant image gives an
 /// all-zero map.
@@ -318,8 +329,7 @@ fn frequency_tuned_impl(img: &FloatImage, mean: f32) -> ByteImage {
         });
     let data = if hi > lo {
         let k = 255.0 / (hi - lo);
-        // Round half up; `as u8` saturates (x - lo >= 0 and at most 255.5 here).
-        s.iter().map(|&x| ((x - lo) * k + 0.5) as u8).collect()
+        s.iter().map(|&x| round_to_level((x - lo) * k)).collect()
     } else {
         vec![0; s.len()]
     };
@@ -429,6 +439,21 @@ mod tests {
             (got - exact).abs() <= 190.0 / 4096.0 * 2.0,
             "{got} vs {exact}"
         );
+    }
+
+    #[test]
+    fn levels_round_to_nearest_with_ties_to_even() {
+        for i in 0..=2550 {
+            let y = i as f32 * 0.1;
+            let want = y.round_ties_even() as u8;
+            assert_eq!(round_to_level(y), want, "{y}");
+        }
+        assert_eq!(round_to_level(0.5), 0);
+        assert_eq!(round_to_level(1.5), 2);
+        assert_eq!(round_to_level(254.5), 254);
+        assert_eq!(round_to_level(255.0001), 255);
+        assert_eq!(round_to_level(-0.0), 0);
+        assert_eq!(round_to_level(f32::NAN), 0);
     }
 
     #[test]
