@@ -14,10 +14,12 @@ through the CLI instead, which decodes the frame before every detection (colder 
 
 Needs numpy and opencv-python-headless (pip install numpy opencv-python-headless).
 Prints a Markdown table: per category, centre RMS / max error (px) against the simulator's
-truth, and per method the minimum and median detection time (ms) over REPEATS runs per frame
-(the minimum approximates an idle core on a busy machine). drillvision's times are the CLI's
-`elapsed_ms` (detection only, decoding excluded); OpenCV's cover the same work: threshold,
-contours, largest contour, fitEllipse (decoding excluded).
+truth, and per method the minimum and median detection time (ms) per frame over ROUNDS x
+REPEATS runs, median over frames (the minimum approximates an idle core on a busy machine).
+The rounds alternate OpenCV and the drillvision methods, so that the shared machine's busy
+spells hit all of them. drillvision's times are `elapsed_ms` (detection only, decoding
+excluded); OpenCV's cover threshold, contours, largest contour and fitEllipse (decoding
+excluded).
 """
 import argparse
 import json
@@ -48,62 +50,77 @@ def opencv_detect(img):
     return u, v
 
 
+def time_opencv(names, frames, repeats):
+    """Per frame: (centre or None, list of times in ms)."""
+    out = {}
+    for n in names:
+        img = cv2.imread(os.path.join(frames, n), cv2.IMREAD_GRAYSCALE)
+        ts = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            r = opencv_detect(img)
+            ts.append((time.perf_counter() - t0) * 1e3)
+        out[n] = (r, ts)
+    return out
+
+
+def time_drillvision(exe, method, names, frames, repeats):
+    """Per frame: (centre or None, list of times in ms), from the JSON lines."""
+    if os.path.basename(exe).startswith("detect_repeat"):
+        cmd = [exe, method, str(repeats)] + [os.path.join(frames, n) for n in names]
+    else:
+        paths = [os.path.join(frames, n) for n in names for _ in range(repeats)]
+        cmd = [exe, "detect", "--format", "json", "--method", method] + paths
+    run = subprocess.run(cmd, capture_output=True, text=True)
+    per = {}
+    for line in run.stdout.splitlines():
+        rec = json.loads(line)
+        per.setdefault(os.path.basename(rec["image"]), []).append(rec)
+    out = {}
+    for n in names:
+        ok = [r for r in per.get(n, []) if "center_px" in r]
+        out[n] = (ok[0]["center_px"] if ok else None, [r["elapsed_ms"] for r in ok])
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("frames")
     ap.add_argument("--drillvision", default="target/release/examples/detect_repeat")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="timing rounds, alternating OpenCV and each drillvision method, so "
+                         "that a busy spell of the machine hits both; per frame the minimum "
+                         "and median over all rounds")
     ap.add_argument("--methods", default="saliency-snake-subpixel,saliency-snake,least-squares")
     a = ap.parse_args()
     truth = json.load(open(os.path.join(a.frames, "truth.json")))
     names = sorted(truth)
     cats = sorted({n.rsplit("_", 1)[0] for n in names})
-    err = {}  # (method, cat) -> list of errors (None = failed)
-    tim = {}  # method -> list of per-frame min times
-    tmed = {}
-    # OpenCV
-    tim["opencv"], tmed["opencv"] = [], []
-    for n in names:
-        img = cv2.imread(os.path.join(a.frames, n), cv2.IMREAD_GRAYSCALE)
-        ts = []
-        for _ in range(a.repeats):
-            t0 = time.perf_counter()
-            r = opencv_detect(img)
-            ts.append((time.perf_counter() - t0) * 1e3)
-        tim["opencv"].append(min(ts))
-        tmed["opencv"].append(statistics.median(ts))
-        cat = n.rsplit("_", 1)[0]
-        e = None if r is None else math.hypot(r[0] - truth[n][0], r[1] - truth[n][1])
-        err.setdefault(("opencv", cat), []).append(e)
-    # drillvision, through its CLI, each frame repeated
-    for m in a.methods.split(","):
-        if os.path.basename(a.drillvision).startswith("detect_repeat"):
-            paths = [os.path.join(a.frames, n) for n in names]
-            cmd = [a.drillvision, m, str(a.repeats)] + paths
-        else:
-            paths = [os.path.join(a.frames, n) for n in names for _ in range(a.repeats)]
-            cmd = [a.drillvision, "detect", "--format", "json", "--method", m] + paths
-        out = subprocess.run(cmd, capture_output=True, text=True)
-        lines = [json.loads(l) for l in out.stdout.splitlines()]
-        per = {}
-        for l in lines:
-            per.setdefault(os.path.basename(l["image"]), []).append(l)
-        tim[m], tmed[m] = [], []
-        for n in names:
-            ls = per[n]
-            cat = n.rsplit("_", 1)[0]
-            ok = [l for l in ls if "center_px" in l]
-            if ok:
-                c = ok[0]["center_px"]
-                e = math.hypot(c[0] - truth[n][0], c[1] - truth[n][1])
-                ts = [l["elapsed_ms"] for l in ok]
-                tim[m].append(min(ts))
-                tmed[m].append(statistics.median(ts))
-            else:
-                e = None
-            err.setdefault((m, cat), []).append(e)
     methods = ["opencv"] + a.methods.split(",")
-    print(f"frames: {len(names)} ({len(cats)} categories), repeats {a.repeats}, "
+    times = {m: {n: [] for n in names} for m in methods}
+    centre = {}
+    for _ in range(a.rounds):
+        for m in methods:
+            if m == "opencv":
+                res = time_opencv(names, a.frames, a.repeats)
+            else:
+                res = time_drillvision(a.drillvision, m, names, a.frames, a.repeats)
+            for n, (c, ts) in res.items():
+                centre[(m, n)] = c
+                times[m][n].extend(ts)
+    err = {}  # (method, cat) -> list of errors (None = failed)
+    tim = {m: [] for m in methods}  # per-frame minimum
+    tmed = {m: [] for m in methods}  # per-frame median
+    for m in methods:
+        for n in names:
+            c = centre[(m, n)]
+            e = None if c is None else math.hypot(c[0] - truth[n][0], c[1] - truth[n][1])
+            err.setdefault((m, n.rsplit("_", 1)[0]), []).append(e)
+            if times[m][n]:
+                tim[m].append(min(times[m][n]))
+                tmed[m].append(statistics.median(times[m][n]))
+    print(f"frames: {len(names)} ({len(cats)} categories), {a.rounds} rounds x {a.repeats} repeats, "
           f"OpenCV {cv2.__version__}, load average {os.getloadavg()[0]:.1f}")
     print()
     print("| category | " + " | ".join(methods) + " |")
