@@ -169,6 +169,10 @@ fn clean_images_reach_five_thousandths_of_a_pixel() {
         })
         .collect();
     let s = stats(&errs);
+    eprintln!(
+        "clean without texture or falloff: rms={:.4} max={:.4}",
+        s.rms, s.max
+    );
     assert_eq!(s.failed, 0);
     assert!(s.rms <= targets::CLEAN_RMS, "rms {} max {}", s.rms, s.max);
 }
