@@ -29,7 +29,7 @@ pub struct SubpixelParams {
 const STEP: f64 = 0.5;
 
 /// Bilinear interpolation; `None` outside the image.
-#[inline]
+#[inline(always)]
 fn bilinear(img: &GreyImage, u: f64, v: f64) -> Option<f64> {
     let (w, h) = (img.width(), img.height());
     if !(u >= 0.0 && v >= 0.0 && u <= (w - 1) as f64 && v <= (h - 1) as f64) {
@@ -44,33 +44,6 @@ fn bilinear(img: &GreyImage, u: f64, v: f64) -> Option<f64> {
         (1.0 - fv) * ((1.0 - fu) * at(u0, v0) + fu * at(u1, v0))
             + fv * ((1.0 - fu) * at(u0, v1) + fu * at(u1, v1)),
     )
-}
-
-/// Bilinear interpolation at a point known to satisfy `0 <= u < w - 1` and `0 <= v < h - 1`
-/// with `w, h < i32::MAX` (so no clamping is needed); the same arithmetic as [`bilinear`].
-///
-/// # Safety
-/// The caller guarantees those bounds (and `p.len() == w * h`), which make the float to
-/// integer conversions exact truncations and the four reads in bounds.
-#[inline(always)]
-unsafe fn bilinear_inside(p: &[u16], w: usize, u: f64, v: f64) -> f64 {
-    debug_assert!(u >= 0.0 && v >= 0.0 && (u as usize) + 1 < w && (v as usize + 2) * w <= p.len());
-    // SAFETY: finite, non-negative and below i32::MAX (caller), so truncation is the floor;
-    // the unchecked conversion and reads save the saturation and bounds code (about a fifth
-    // of the sampling time).
-    let (u0, v0): (i32, i32) = unsafe { (u.to_int_unchecked(), v.to_int_unchecked()) };
-    let (fu, fv) = (u - f64::from(u0), v - f64::from(v0));
-    let i = v0 as usize * w + u0 as usize;
-    // SAFETY: u0 + 1 < w and v0 + 1 < h (caller), so i + w + 1 < w * h = p.len().
-    let (p00, p10, p01, p11) = unsafe {
-        (
-            f64::from(*p.get_unchecked(i)),
-            f64::from(*p.get_unchecked(i + 1)),
-            f64::from(*p.get_unchecked(i + w)),
-            f64::from(*p.get_unchecked(i + w + 1)),
-        )
-    };
-    (1.0 - fv) * ((1.0 - fu) * p00 + fu * p10) + fv * ((1.0 - fu) * p01 + fu * p11)
 }
 
 /// Points and outward unit normals of an ellipse at eccentric anomalies given by their
@@ -99,7 +72,7 @@ impl Frame {
     }
 
     /// Point and outward unit normal at the anomaly with cosine `ct` and sine `st`.
-    #[inline]
+    #[inline(always)]
     fn at(&self, ct: f64, st: f64) -> ([f64; 2], [f64; 2]) {
         let (s, c) = (self.s, self.c);
         let (x, y) = (self.a * ct, self.b * st);
@@ -139,7 +112,7 @@ impl Anomalies {
 impl Iterator for Anomalies {
     type Item = (f64, f64);
 
-    #[inline]
+    #[inline(always)]
     fn next(&mut self) -> Option<(f64, f64)> {
         if self.k >= self.n {
             return None;
@@ -160,6 +133,7 @@ impl Iterator for Anomalies {
 
 /// The sign of `outside - inside` grey levels around the ellipse (+1 for a dark hole on a
 /// bright surface), from profiles at +-search px.
+#[inline(always)]
 pub fn polarity(img: &GreyImage, e: &Ellipse, search_px: f64) -> f64 {
     let frame = Frame::new(e);
     let mut diff = 0.0;
@@ -197,12 +171,105 @@ struct Normal {
 /// Half-width (normals) of the running mean of the flank levels along the contour.
 pub const LEVEL_SMOOTHING: usize = 8;
 
+/// Per-sample buffers of [`sample_inside`], one per profile sample.
+struct Scratch {
+    idx: Vec<usize>,
+    fu: Vec<f64>,
+    fv: Vec<f64>,
+    p00: Vec<u32>,
+    p10: Vec<u32>,
+    p01: Vec<u32>,
+    p11: Vec<u32>,
+}
+
+impl Scratch {
+    fn new(len: usize) -> Self {
+        let z = || vec![0u32; len];
+        Self {
+            idx: vec![0; len],
+            fu: vec![0.0; len],
+            fv: vec![0.0; len],
+            p00: z(),
+            p10: z(),
+            p01: z(),
+            p11: z(),
+        }
+    }
+}
+
+/// 2^52: adding it to a float in `[0, 2^51)` rounds it to an integer held in the low
+/// mantissa bits.
+const MAGIC: f64 = 4_503_599_627_370_496.0;
+
+/// `(x.floor(), x.floor() as u64)` for `0 <= x < 2^51`, in float and bit operations only
+/// (they vectorise, unlike the saturating float to integer conversions).
+#[inline(always)]
+fn floor_magic(x: f64) -> (f64, u64) {
+    let r = x + MAGIC;
+    let rf = r - MAGIC;
+    let down = rf > x;
+    let n = (r.to_bits() & ((1 << 52) - 1)) - u64::from(down);
+    (if down { rf - 1.0 } else { rf }, n)
+}
+
+/// The signed profile of a normal whose samples are all strictly inside the image (see
+/// [`sample_profile`]): the same arithmetic as [`bilinear`] per sample, in three passes so
+/// that the coordinate and interpolation arithmetic vectorises (the pixel reads between
+/// them cannot).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn sample_inside(
+    p: &[u16],
+    w: usize,
+    c: [f64; 2],
+    q: [f64; 2],
+    m: isize,
+    sign: f64,
+    prof: &mut [f64],
+    s: &mut Scratch,
+) {
+    let len = prof.len();
+    let (idx, fu, fv) = (&mut s.idx[..len], &mut s.fu[..len], &mut s.fv[..len]);
+    let wf = w as f64;
+    for j in 0..len {
+        let t = (j as isize - m) as f64 * STEP;
+        let (u, v) = (c[0] + t * q[0], c[1] + t * q[1]);
+        // 0 <= u < w - 1 and 0 <= v < h - 1, and w h < 2^51 (caller).
+        let (u0, _) = floor_magic(u);
+        let (v0, _) = floor_magic(v);
+        fu[j] = u - u0;
+        fv[j] = v - v0;
+        // Exact: an integer below w h.
+        idx[j] = floor_magic(v0 * wf + u0).1 as usize;
+    }
+    let (p00, p10, p01, p11) = (
+        &mut s.p00[..len],
+        &mut s.p10[..len],
+        &mut s.p01[..len],
+        &mut s.p11[..len],
+    );
+    for j in 0..len {
+        let i = idx[j];
+        p00[j] = u32::from(p[i]);
+        p10[j] = u32::from(p[i + 1]);
+        p01[j] = u32::from(p[i + w]);
+        p11[j] = u32::from(p[i + w + 1]);
+    }
+    for j in 0..len {
+        let (fu, fv) = (fu[j], fv[j]);
+        let at = |x: &[u32]| f64::from(x[j]);
+        prof[j] = sign
+            * ((1.0 - fv) * ((1.0 - fu) * at(p00) + fu * at(p10))
+                + fv * ((1.0 - fu) * at(p01) + fu * at(p11)));
+    }
+}
+
 /// Samples the signed profile of one normal into `prof` (`prof.len()` samples from
 /// `-m STEP`); `false` when a sample falls outside the image.
 ///
 /// The whole profile is inside when both ends are (the sample coordinates are monotone in
-/// the offset, also in floating point); then the samples need no bounds test or clamping.
-#[inline]
+/// the offset, also in floating point); then the samples need no clamping.
+#[inline(always)]
 fn sample_profile(
     img: &GreyImage,
     c: [f64; 2],
@@ -210,6 +277,7 @@ fn sample_profile(
     m: isize,
     sign: f64,
     prof: &mut [f64],
+    scratch: &mut Scratch,
 ) -> bool {
     let (w, h) = (img.width(), img.height());
     let smax = m as f64 * STEP;
@@ -217,16 +285,10 @@ fn sample_profile(
     let (ub, vb) = (c[0] + smax * q[0], c[1] + smax * q[1]);
     let (wl, hl) = ((w - 1) as f64, (h - 1) as f64);
     let strictly_inside = |u: f64, v: f64| u >= 0.0 && v >= 0.0 && u < wl && v < hl;
-    let small = w < i32::MAX as usize && h < i32::MAX as usize;
+    // For [`floor_magic`] on coordinates and pixel indices (any real image).
+    let small = w * h < 1 << 51;
     if small && strictly_inside(ua, va) && strictly_inside(ub, vb) {
-        let p = img.pixels();
-        for (j, x) in prof.iter_mut().enumerate() {
-            let s = (j as isize - m) as f64 * STEP;
-            // SAFETY: the ends are strictly inside and every sample lies between them:
-            // `c + s q` is rounded monotonically in `s`, and the ends use the same formula
-            // (s = -m STEP and m STEP, exactly).
-            *x = sign * unsafe { bilinear_inside(p, w, c[0] + s * q[0], c[1] + s * q[1]) };
-        }
+        sample_inside(img.pixels(), w, c, q, m, sign, prof, scratch);
         true
     } else {
         // Touching the last row or column, or outside: the clamped, checked interpolation.
@@ -246,20 +308,20 @@ fn sample_profile(
 // instructions (usize ones are not).
 
 /// `x.floor().max(0)`.
-#[inline]
+#[inline(always)]
 fn floor_pos(x: f64) -> usize {
     (x as i64).max(0) as usize
 }
 
 /// `x.ceil().max(0)`.
-#[inline]
+#[inline(always)]
 fn ceil_pos(x: f64) -> usize {
     let t = (x as i64).max(0);
     (if (t as f64) < x { t + 1 } else { t }) as usize
 }
 
 /// `x.round()` (half away from zero) for `x >= 0`.
-#[inline]
+#[inline(always)]
 fn round_pos(x: f64) -> usize {
     let t = (x as i64).max(0);
     (if x - t as f64 >= 0.5 { t + 1 } else { t }) as usize
@@ -274,12 +336,21 @@ fn round_pos(x: f64) -> usize {
 /// edge is where the profile crosses the mid-level, by linear interpolation, nearest to the
 /// centroid.
 pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64; 2]> {
+    super::avx2::with_avx2(
+        #[inline(always)]
+        || edge_points_impl(img, e, p),
+    )
+}
+
+#[inline(always)]
+fn edge_points_impl(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64; 2]> {
     let sign = polarity(img, e, p.search_px);
     let n = ((e.perimeter() / p.spacing_px).round() as usize).max(16);
     let m = (p.search_px / STEP).round() as isize;
     let len = (2 * m + 1) as usize;
     let mut profiles: Vec<f64> = Vec::with_capacity(n * len);
     let mut deriv = vec![0f64; len];
+    let mut scratch = Scratch::new(len);
     let mut normals: Vec<Normal> = Vec::with_capacity(n);
     let half_w = p.window_px / STEP;
     let flank = (2.0 / STEP) as isize;
@@ -289,7 +360,7 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
         let (c, q) = frame.at(ct, st);
         let offset = profiles.len();
         profiles.resize(offset + len, 0.0);
-        if !sample_profile(img, c, q, m, sign, &mut profiles[offset..]) {
+        if !sample_profile(img, c, q, m, sign, &mut profiles[offset..], &mut scratch) {
             profiles.truncate(offset);
             continue;
         }
@@ -417,6 +488,269 @@ pub fn edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64
 mod tests {
     use super::*;
     use crate::image::BitDepth;
+
+    /// The profile of [`sample_profile`] with the checked [`bilinear`] at every sample.
+    fn reference_profile(
+        img: &GreyImage,
+        c: [f64; 2],
+        q: [f64; 2],
+        m: isize,
+        sign: f64,
+        prof: &mut [f64],
+    ) -> bool {
+        for (j, x) in prof.iter_mut().enumerate() {
+            let s = (j as isize - m) as f64 * STEP;
+            match bilinear(img, c[0] + s * q[0], c[1] + s * q[1]) {
+                Some(g) => *x = sign * g,
+                None => return false,
+            }
+        }
+        true
+    }
+
+    /// The implementation before the vectorised sampling (and fused per-normal passes):
+    /// the straightforward definition, for comparison.
+    fn reference_edge_points(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f64; 2]> {
+        let sign = polarity(img, e, p.search_px);
+        let n = ((e.perimeter() / p.spacing_px).round() as usize).max(16);
+        let m = (p.search_px / STEP).round() as isize;
+        let len = (2 * m + 1) as usize;
+        let mut profiles: Vec<f64> = Vec::with_capacity(n * len);
+        let mut deriv = vec![0f64; len];
+        let mut normals: Vec<Normal> = Vec::with_capacity(n);
+        let half_w = p.window_px / STEP;
+        let flank = (2.0 / STEP) as isize;
+        let hw = half_w.round() as isize;
+        let frame = Frame::new(e);
+        for (ct, st) in Anomalies::new(n) {
+            let (c, q) = frame.at(ct, st);
+            let offset = profiles.len();
+            profiles.resize(offset + len, 0.0);
+            if !reference_profile(img, c, q, m, sign, &mut profiles[offset..]) {
+                profiles.truncate(offset);
+                continue;
+            }
+            let prof = &profiles[offset..offset + len];
+            // Central differences (the step is 0.5 px, so 2 STEP = 1) and their maximum (a
+            // select, not a branch: the flanks' noise makes branches unpredictable), at the last
+            // of equal maxima, as `Iterator::max_by` would give.
+            let mut dmax = 0.0;
+            deriv[0] = 0.0;
+            deriv[len - 1] = 0.0;
+            for j in 1..len - 1 {
+                let d = (prof[j + 1] - prof[j - 1]) / (2.0 * STEP);
+                deriv[j] = d;
+                dmax = if d > dmax { d } else { dmax };
+            }
+            if !(dmax > 0.0) {
+                profiles.truncate(offset);
+                continue;
+            }
+            let jmax = deriv.iter().rposition(|&d| d == dmax).unwrap_or(0);
+            let mut centre = jmax as f64;
+            let mut ok = true;
+            for _ in 0..2 {
+                let lo = ceil_pos(centre - half_w);
+                let hi = floor_pos(centre + half_w).min(len - 1);
+                let (mut sw, mut sj) = (0.0, 0.0);
+                let mut jf = lo as f64;
+                for &d in deriv.iter().take(hi + 1).skip(lo) {
+                    // The positive part (adding an exact zero otherwise).
+                    let d = if d > 0.0 { d } else { 0.0 };
+                    sw += d;
+                    sj += d * jf;
+                    jf += 1.0;
+                }
+                if sw <= 0.0 {
+                    ok = false;
+                    break;
+                }
+                centre = sj / sw;
+            }
+            if !ok {
+                profiles.truncate(offset);
+                continue;
+            }
+            let jc = round_pos(centre) as isize;
+            let (a0, a1) = ((jc - hw - flank).max(0), (jc - hw).max(0));
+            let (b0, b1) = (
+                (jc + hw).min(len as isize - 1),
+                (jc + hw + flank).min(len as isize - 1),
+            );
+            if a1 <= a0 || b1 <= b0 {
+                profiles.truncate(offset);
+                continue;
+            }
+            let mean = |x0: isize, x1: isize| {
+                prof[x0 as usize..=x1 as usize].iter().sum::<f64>() / (x1 - x0 + 1) as f64
+            };
+            normals.push(Normal {
+                c,
+                q,
+                centre,
+                lin: mean(a0, a1),
+                lout: mean(b0, b1),
+                peak: dmax,
+                offset,
+            });
+        }
+        if normals.is_empty() {
+            return Vec::new();
+        }
+        let mut peaks: Vec<f64> = normals.iter().map(|f| f.peak).collect();
+        let mid = peaks.len() / 2;
+        let (_, med, _) = peaks.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+        let min_peak = *med / 3.0;
+        let nn = normals.len();
+        let kk = LEVEL_SMOOTHING.min((nn - 1) / 2);
+        // Running sums of the levels (cyclic) for the smoothing window.
+        let mut out = Vec::with_capacity(nn);
+        let (mut sin, mut sout) = (0.0, 0.0);
+        for i in 0..=2 * kk {
+            let j = (i + nn - kk) % nn;
+            sin += normals[j].lin;
+            sout += normals[j].lout;
+        }
+        let wn = (2 * kk + 1) as f64;
+        for i in 0..nn {
+            if i > 0 {
+                let (add, drop) = ((i + kk) % nn, (i + nn - kk - 1) % nn);
+                sin += normals[add].lin - normals[drop].lin;
+                sout += normals[add].lout - normals[drop].lout;
+            }
+            let nrm = &normals[i];
+            if nrm.peak < min_peak {
+                continue;
+            }
+            let half = 0.5 * (sin + sout) / wn;
+            let prof = &profiles[nrm.offset..nrm.offset + len];
+            // Only a crossing within +-half_w of the centroid is kept, and the nearest crossing
+            // is within it when any is: the segments [k, k + 1) that can hold one suffice.
+            let k0 = floor_pos(nrm.centre - half_w);
+            let k1 = floor_pos(nrm.centre + half_w).min(len - 2);
+            let mut best: Option<f64> = None;
+            for k in k0..=k1 {
+                let (p0, p1) = (prof[k], prof[k + 1]);
+                if p0 <= half && half < p1 {
+                    let x = k as f64 + (half - p0) / (p1 - p0);
+                    if best.is_none_or(|b| (x - nrm.centre).abs() < (b - nrm.centre).abs()) {
+                        best = Some(x);
+                    }
+                }
+            }
+            let Some(x) = best else {
+                continue;
+            };
+            if (x - nrm.centre).abs() > half_w {
+                continue;
+            }
+            let s = (x - m as f64) * STEP;
+            out.push([nrm.c[0] + s * nrm.q[0], nrm.c[1] + s * nrm.q[1]]);
+        }
+        out
+    }
+
+    #[test]
+    fn floor_magic_is_floor() {
+        let mut xs = vec![
+            0.0,
+            0.5,
+            1.0,
+            1.5,
+            2.5,
+            3.0 - 1e-12,
+            1e6 + 0.5,
+            2f64.powi(50) + 1.0,
+        ];
+        let mut x = 0.123_f64;
+        for _ in 0..10_000 {
+            x = (x * 1.618_033 + 0.377).fract();
+            xs.push(x * 5000.0);
+            xs.push((x * 5000.0).floor());
+            xs.push((x * 5000.0).floor() - f64::EPSILON * 4096.0);
+        }
+        for x in xs.into_iter().filter(|&x| x >= 0.0) {
+            let (f, n) = floor_magic(x);
+            assert_eq!(f, x.floor(), "{x}");
+            assert_eq!(n, x.floor() as u64, "{x}");
+        }
+    }
+
+    /// Blurred dark disc on a textured bright surface, with noise (deterministic).
+    fn scene(w: usize, h: usize, depth: BitDepth, e: &Ellipse, seed: u64) -> GreyImage {
+        let full = if depth == BitDepth::Eight {
+            255.0
+        } else {
+            65535.0
+        };
+        let mut r = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let data: Vec<u16> = (0..w * h)
+            .map(|i| {
+                r ^= r << 13;
+                r ^= r >> 7;
+                r ^= r << 17;
+                let noise = (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                let (u, v) = ((i % w) as f64, (i / w) as f64);
+                let (du, dv) = (u - e.cu, v - e.cv);
+                let (s, c) = e.angle.sin_cos();
+                let (x, y) = ((c * du + s * dv) / e.a, (-s * du + c * dv) / e.b);
+                let d = ((x * x + y * y).sqrt() - 1.0) * e.a.min(e.b);
+                let t = (d / 1.5).tanh() * 0.5 + 0.5;
+                let tex = 0.05 * (u * 0.31).sin() * (v * 0.17).cos();
+                let g = full * (0.15 + 0.7 * t + tex + 0.08 * noise);
+                g.round().clamp(0.0, full) as u16
+            })
+            .collect();
+        GreyImage::new(w, h, depth, data).unwrap()
+    }
+
+    #[test]
+    fn edge_points_equal_the_straightforward_definition() {
+        let mut cases = 0;
+        for (k, depth) in [BitDepth::Eight, BitDepth::Sixteen].into_iter().enumerate() {
+            for (i, &(cu, cv, a, b, angle)) in [
+                (80.3, 70.7, 40.2, 33.9, 0.3),
+                (60.0, 60.0, 25.0, 25.0, 0.0),
+                (150.5, 90.25, 60.0, 45.0, -1.1),
+                // Normals crossing the image borders (the checked path).
+                (30.0, 40.0, 35.0, 28.0, 0.7),
+                (190.0, 130.0, 30.0, 20.0, 2.0),
+            ]
+            .iter()
+            .enumerate()
+            {
+                let e = Ellipse::new(cu, cv, a, b, angle).unwrap();
+                let img = scene(211, 157, depth, &e, (10 * k + i) as u64);
+                for (spacing_px, search_px, window_px) in [
+                    (1.0, 5.0, 3.0),
+                    (2.0, 4.0, 2.0),
+                    (0.7, 6.0, 3.5),
+                    (1.3, 3.0, 1.0),
+                ] {
+                    let p = SubpixelParams {
+                        spacing_px,
+                        search_px,
+                        window_px,
+                    };
+                    // Also from a guess off the edge and a dark-on-bright inversion.
+                    for de in [0.0, 1.7] {
+                        let g = Ellipse::new(cu + de, cv - de, a + de, b, angle).unwrap();
+                        let fast = edge_points(&img, &g, &p);
+                        let slow = reference_edge_points(&img, &g, &p);
+                        assert_eq!(fast.len(), slow.len());
+                        for (x, y) in fast.iter().zip(&slow) {
+                            assert!(
+                                (x[0] - y[0]).abs() <= 1e-9 && (x[1] - y[1]).abs() <= 1e-9,
+                                "{x:?} {y:?}"
+                            );
+                        }
+                        cases += usize::from(!slow.is_empty());
+                    }
+                }
+            }
+        }
+        assert!(cases > 60, "{cases}");
+    }
 
     /// A vertical blurred step edge at u = x0 with an analytic (erf-free, linear-ramp)
     /// profile: level 20 for u < x0 - 1, 220 for u > x0 + 1, linear in between.
