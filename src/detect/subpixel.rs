@@ -250,10 +250,12 @@ fn sample_inside(
     );
     for j in 0..len {
         let i = idx[j];
-        p00[j] = u32::from(p[i]);
-        p10[j] = u32::from(p[i + 1]);
-        p01[j] = u32::from(p[i + w]);
-        p11[j] = u32::from(p[i + w + 1]);
+        // One bounds check per row pair.
+        let (r0, r1) = (&p[i..i + 2], &p[i + w..i + w + 2]);
+        p00[j] = u32::from(r0[0]);
+        p10[j] = u32::from(r0[1]);
+        p01[j] = u32::from(r1[0]);
+        p11[j] = u32::from(r1[1]);
     }
     for j in 0..len {
         let (fu, fv) = (fu[j], fv[j]);
