@@ -375,7 +375,8 @@ fn edge_points_impl(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f6
         deriv[len - 1] = 0.0;
         for j in 1..len - 1 {
             let d = (prof[j + 1] - prof[j - 1]) / (2.0 * STEP);
-            deriv[j] = d;
+            // Only its positive part is used (by the centroid).
+            deriv[j] = if d > 0.0 { d } else { 0.0 };
             dmax = if d > dmax { d } else { dmax };
         }
         if !(dmax > 0.0) {
@@ -390,9 +391,8 @@ fn edge_points_impl(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f6
             let hi = floor_pos(centre + half_w).min(len - 1);
             let (mut sw, mut sj) = (0.0, 0.0);
             let mut jf = lo as f64;
-            for &d in deriv.iter().take(hi + 1).skip(lo) {
-                // The positive part (adding an exact zero otherwise).
-                let d = if d > 0.0 { d } else { 0.0 };
+            for &d in &deriv[lo..=hi] {
+                // The positive part (an exact zero otherwise), as stored.
                 sw += d;
                 sj += d * jf;
                 jf += 1.0;
@@ -557,7 +557,7 @@ mod tests {
                 let (mut sw, mut sj) = (0.0, 0.0);
                 let mut jf = lo as f64;
                 for &d in deriv.iter().take(hi + 1).skip(lo) {
-                    // The positive part (adding an exact zero otherwise).
+                    // The positive part (an exact zero otherwise), as stored.
                     let d = if d > 0.0 { d } else { 0.0 };
                     sw += d;
                     sj += d * jf;
