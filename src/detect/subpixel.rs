@@ -173,6 +173,8 @@ pub const LEVEL_SMOOTHING: usize = 8;
 
 /// Per-sample buffers of [`sample_inside`], one per profile sample.
 struct Scratch {
+    /// Offsets along the normal of the samples, `(j - m) STEP` px.
+    t: Vec<f64>,
     idx: Vec<usize>,
     fu: Vec<f64>,
     fv: Vec<f64>,
@@ -183,9 +185,10 @@ struct Scratch {
 }
 
 impl Scratch {
-    fn new(len: usize) -> Self {
+    fn new(len: usize, m: isize) -> Self {
         let z = || vec![0u32; len];
         Self {
+            t: (0..len).map(|j| (j as isize - m) as f64 * STEP).collect(),
             idx: vec![0; len],
             fu: vec![0.0; len],
             fv: vec![0.0; len],
@@ -217,13 +220,11 @@ fn floor_magic(x: f64) -> (f64, u64) {
 /// that the coordinate and interpolation arithmetic vectorises (the pixel reads between
 /// them cannot).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn sample_inside(
     p: &[u16],
     w: usize,
     c: [f64; 2],
     q: [f64; 2],
-    m: isize,
     sign: f64,
     prof: &mut [f64],
     s: &mut Scratch,
@@ -231,8 +232,9 @@ fn sample_inside(
     let len = prof.len();
     let (idx, fu, fv) = (&mut s.idx[..len], &mut s.fu[..len], &mut s.fv[..len]);
     let wf = w as f64;
+    let ts = &s.t[..len];
     for j in 0..len {
-        let t = (j as isize - m) as f64 * STEP;
+        let t = ts[j];
         let (u, v) = (c[0] + t * q[0], c[1] + t * q[1]);
         // 0 <= u < w - 1 and 0 <= v < h - 1, and w h < 2^51 (caller).
         let (u0, _) = floor_magic(u);
@@ -290,7 +292,7 @@ fn sample_profile(
     // For [`floor_magic`] on coordinates and pixel indices (any real image).
     let small = w * h < 1 << 51;
     if small && strictly_inside(ua, va) && strictly_inside(ub, vb) {
-        sample_inside(img.pixels(), w, c, q, m, sign, prof, scratch);
+        sample_inside(img.pixels(), w, c, q, sign, prof, scratch);
         true
     } else {
         // Touching the last row or column, or outside: the clamped, checked interpolation.
@@ -352,7 +354,7 @@ fn edge_points_impl(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f6
     let len = (2 * m + 1) as usize;
     let mut profiles: Vec<f64> = Vec::with_capacity(n * len);
     let mut deriv = vec![0f64; len];
-    let mut scratch = Scratch::new(len);
+    let mut scratch = Scratch::new(len, m);
     let mut normals: Vec<Normal> = Vec::with_capacity(n);
     let half_w = p.window_px / STEP;
     let flank = (2.0 / STEP) as isize;
