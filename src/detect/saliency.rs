@@ -122,31 +122,9 @@ fn downsample_with_range_portable(img: &GreyImage, f: usize) -> (FloatImage, Gre
     let norm = 1.0 / (f_u * f_v) as f32;
     // 16-bit column sums (twice the vector lanes) when a block's sum cannot overflow them.
     if u32::from(full_scale) * (f_u * f_v) as u32 <= u32::from(u16::MAX) {
-        let mut column_sums = vec![0u16; w * f_u];
-        for j in 0..h {
-            column_sums.fill(0);
-            for v in j * f_v..(j + 1) * f_v {
-                let row = img.row(v);
-                range.add(row, full_scale);
-                for (a, &x) in column_sums.iter_mut().zip(&row[..w * f_u]) {
-                    *a += x;
-                }
-            }
-            block_sums(&column_sums, f_u, norm, &mut data);
-        }
+        block_rows::<u16>(img, [w, h, f_u, f_v], norm, &mut range, &mut data);
     } else {
-        let mut column_sums = vec![0u32; w * f_u];
-        for j in 0..h {
-            column_sums.fill(0);
-            for v in j * f_v..(j + 1) * f_v {
-                let row = img.row(v);
-                range.add(row, full_scale);
-                for (a, &x) in column_sums.iter_mut().zip(&row[..w * f_u]) {
-                    *a += u32::from(x);
-                }
-            }
-            block_sums(&column_sums, f_u, norm, &mut data);
-        }
+        block_rows::<u32>(img, [w, h, f_u, f_v], norm, &mut range, &mut data);
     }
     for v in h * f_v..img.height() {
         range.add(img.row(v), full_scale);
@@ -157,6 +135,33 @@ fn downsample_with_range_portable(img: &GreyImage, f: usize) -> (FloatImage, Gre
         data,
     };
     (image, range)
+}
+
+/// The block rows of [`downsample_with_range_portable`] with column sums in `A` (`[w, h]`
+/// blocks of `f_u x f_v` pixels), adding each pixel row to the grey range as it goes.
+#[inline(always)]
+fn block_rows<A>(
+    img: &GreyImage,
+    [w, h, f_u, f_v]: [usize; 4],
+    norm: f32,
+    range: &mut GreyRange,
+    data: &mut Vec<f32>,
+) where
+    A: Copy + Default + From<u16> + Into<u32> + std::ops::AddAssign,
+{
+    let full_scale = img.max_value();
+    let mut column_sums = vec![A::default(); w * f_u];
+    for j in 0..h {
+        column_sums.fill(A::default());
+        for v in j * f_v..(j + 1) * f_v {
+            let row = img.row(v);
+            range.add(row, full_scale);
+            for (a, &x) in column_sums.iter_mut().zip(&row[..w * f_u]) {
+                *a += A::from(x);
+            }
+        }
+        block_sums(&column_sums, f_u, norm, data);
+    }
 }
 
 /// Appends the sums of consecutive blocks of `f` column sums, times `norm` (the block
@@ -186,6 +191,9 @@ pub fn binomial_blur(img: &FloatImage) -> FloatImage {
 
 #[inline(always)]
 fn blur_impl(img: &FloatImage) -> FloatImage {
+    if img.width == 0 || img.height == 0 {
+        return img.clone();
+    }
     const K: [f32; 5] = [1.0 / 16.0, 4.0 / 16.0, 6.0 / 16.0, 4.0 / 16.0, 1.0 / 16.0];
     let (w, h) = (img.width, img.height);
     let clamp = |i: isize, n: usize| i.clamp(0, n as isize - 1) as usize;
@@ -286,7 +294,7 @@ pub const REFERENCE_LATTICE: usize = 2;
 pub fn reference_level(img: &FloatImage) -> f32 {
     let step = REFERENCE_LATTICE;
     let mut lattice = Vec::with_capacity(img.data.len() / (step * step) + img.width + 1);
-    for row in img.data.chunks_exact(img.width).step_by(step) {
+    for row in img.data.chunks_exact(img.width.max(1)).step_by(step) {
         let mut u = 0;
         while u < row.len() {
             lattice.push(row[u]);
@@ -454,6 +462,21 @@ mod tests {
         assert_eq!(round_to_level(255.0001), 255);
         assert_eq!(round_to_level(-0.0), 0);
         assert_eq!(round_to_level(f32::NAN), 0);
+    }
+
+    #[test]
+    fn empty_maps_are_empty_not_a_panic() {
+        for (width, height) in [(0, 0), (0, 5), (7, 0)] {
+            let img = FloatImage {
+                width,
+                height,
+                data: Vec::new(),
+            };
+            assert_eq!(binomial_blur(&img), img);
+            let s = frequency_tuned(&img);
+            assert!(s.data.is_empty());
+            assert_eq!((s.width, s.height), (width, height));
+        }
     }
 
     #[test]
