@@ -287,6 +287,18 @@ mod tests {
     }
 
     #[test]
+    fn empty_images_have_no_borders() {
+        for (width, height) in [(0, 0), (0, 3), (4, 0)] {
+            let b = ByteImage {
+                width,
+                height,
+                data: Vec::new(),
+            };
+            assert!(find_contours(&b).is_empty());
+        }
+    }
+
+    #[test]
     fn region_at_left_edge_keeps_its_border() {
         let b = img(&["##..", "##..", "...."]);
         let c = find_contours(&b);
