@@ -64,6 +64,10 @@ fn main() {
     let stages: Vec<(&str, (f64, f64))> = vec![
         ("downsample x4", time(n, || saliency::downsample(img, 4))),
         ("saliency (FT)", time(n, || saliency::frequency_tuned(&ds))),
+        (
+            "  of it: reference",
+            time(n, || saliency::reference_level(&ds)),
+        ),
         ("threshold T_s", time(n, || threshold::fixed(&map, 96))),
         ("contours", time(n, || contours::find_contours(&bin))),
         ("voting M=200", time(n, || voting::vote(&pts, 0.5, 200, 1))),

@@ -81,6 +81,13 @@ impl GreyRange {
         }
     }
 
+    /// Widens the range by a smallest and largest value whose pixels were not counted at
+    /// full scale (see [`block_rows`]).
+    fn widen(&mut self, lo: u16, hi: u16) {
+        self.min = self.min.min(lo);
+        self.max = self.max.max(hi);
+    }
+
     /// The range of every pixel of the image.
     pub fn of(img: &GreyImage) -> Self {
         let mut r = Self::empty();
@@ -98,8 +105,9 @@ pub fn downsample(img: &GreyImage, f: usize) -> FloatImage {
 /// [`downsample`], and the [`GreyRange`] of the whole image (dropped edge pixels included)
 /// from the same pass over the pixels.
 ///
-/// Each output row first sums its `f` input rows column by column (a vectorised add), then
-/// sums the `f` columns of each block; the image is read once. On x86-64 CPUs with AVX2
+/// Each output row first sums its `f` input rows column by column (a vectorised add; for
+/// `f = 4` the four rows at once), then sums the `f` columns of each block; the image is
+/// read once, and a second time only to count full-scale pixels when there are any. On x86-64 CPUs with AVX2
 /// the same code is compiled a second time for AVX2 (twice the vector width of the SSE2
 /// baseline) and chosen at run time.
 pub fn downsample_with_range(img: &GreyImage, f: usize) -> (FloatImage, GreyRange) {
@@ -139,6 +147,10 @@ fn downsample_with_range_portable(img: &GreyImage, f: usize) -> (FloatImage, Gre
 
 /// The block rows of [`downsample_with_range_portable`] with column sums in `A` (`[w, h]`
 /// blocks of `f_u x f_v` pixels), adding each pixel row to the grey range as it goes.
+///
+/// One loop per pixel row does the column sums and the row's smallest and largest value;
+/// the pixels at full scale are counted only when some pixel reached it (a second pass over
+/// the image that a correctly exposed frame never pays).
 #[inline(always)]
 fn block_rows<A>(
     img: &GreyImage,
@@ -151,16 +163,59 @@ fn block_rows<A>(
 {
     let full_scale = img.max_value();
     let mut column_sums = vec![A::default(); w * f_u];
+    let (mut lo, mut hi) = (u16::MAX, 0u16);
     for j in 0..h {
+        if f_v == 4 {
+            // The default factor: the four rows summed in registers, one store per column.
+            let rows: [&[u16]; 4] = std::array::from_fn(|k| img.row(4 * j + k));
+            let body = w * f_u;
+            let (r0, r1, r2, r3) = (
+                &rows[0][..body],
+                &rows[1][..body],
+                &rows[2][..body],
+                &rows[3][..body],
+            );
+            let sums = &mut column_sums[..body];
+            for u in 0..body {
+                let (x0, x1, x2, x3) = (r0[u], r1[u], r2[u], r3[u]);
+                let mut s = A::from(x0);
+                s += A::from(x1);
+                s += A::from(x2);
+                s += A::from(x3);
+                sums[u] = s;
+                lo = lo.min(x0.min(x1)).min(x2.min(x3));
+                hi = hi.max(x0.max(x1)).max(x2.max(x3));
+            }
+            for row in rows {
+                for &x in &row[body..] {
+                    lo = lo.min(x);
+                    hi = hi.max(x);
+                }
+            }
+            block_sums(&column_sums, f_u, norm, data);
+            continue;
+        }
         column_sums.fill(A::default());
         for v in j * f_v..(j + 1) * f_v {
-            let row = img.row(v);
-            range.add(row, full_scale);
-            for (a, &x) in column_sums.iter_mut().zip(&row[..w * f_u]) {
+            let (body, tail) = img.row(v).split_at(w * f_u);
+            for (a, &x) in column_sums.iter_mut().zip(body) {
                 *a += A::from(x);
+                lo = lo.min(x);
+                hi = hi.max(x);
+            }
+            for &x in tail {
+                lo = lo.min(x);
+                hi = hi.max(x);
             }
         }
         block_sums(&column_sums, f_u, norm, data);
+    }
+    range.widen(lo, hi);
+    if hi == full_scale {
+        range.at_full_scale += img.pixels()[..h * f_v * img.width()]
+            .iter()
+            .filter(|&&x| x == full_scale)
+            .count();
     }
 }
 
@@ -243,6 +298,7 @@ fn blur_impl(img: &FloatImage) -> FloatImage {
 
 /// The median of the values (0 for none), to 1/4096 of their range: a histogram of 4096
 /// bins between the smallest and largest value, then linear interpolation in the bin.
+#[inline(always)]
 fn median(values: &[f32]) -> f32 {
     if values.is_empty() {
         return 0.0;
@@ -257,27 +313,35 @@ fn median(values: &[f32]) -> f32 {
     }
     const BINS: usize = 4096;
     let k = (BINS as f32 - 1.0) / (hi - lo);
+    // Bin `i` holds the values with `(x - lo) k` nearest to `i` (bins centred on the
+    // integers), rounded by the float-addition trick in a loop that vectorises; Rust's
+    // saturating float-to-integer cast is compiled element by element.
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
+    let bins: Vec<u32> = values
+        .iter()
+        .map(|&x| (((x - lo) * k).clamp(0.0, BINS as f32 - 1.0) + MAGIC).to_bits() & 0xFFF)
+        .collect();
     // Four interleaved histograms, so that runs of equal values (a flat surface) do not
     // serialise on one counter; summed afterwards.
     let mut hists = vec![[0u32; 4]; BINS];
-    let bin = |x: f32| (((x - lo) * k) as i32).clamp(0, BINS as i32 - 1) as usize;
-    let mut quads = values.chunks_exact(4);
+    let mut quads = bins.chunks_exact(4);
     for q in &mut quads {
-        hists[bin(q[0])][0] += 1;
-        hists[bin(q[1])][1] += 1;
-        hists[bin(q[2])][2] += 1;
-        hists[bin(q[3])][3] += 1;
+        hists[q[0] as usize][0] += 1;
+        hists[q[1] as usize][1] += 1;
+        hists[q[2] as usize][2] += 1;
+        hists[q[3] as usize][3] += 1;
     }
-    for &x in quads.remainder() {
-        hists[bin(x)][0] += 1;
+    for &b in quads.remainder() {
+        hists[b as usize][0] += 1;
     }
-    let hist: Vec<u32> = hists.iter().map(|h| h.iter().sum()).collect();
     let half = values.len() as u64 / 2;
     let mut acc = 0u64;
-    for (i, &c) in hist.iter().enumerate() {
+    for (i, h) in hists.iter().enumerate() {
+        let c: u32 = h.iter().sum();
         if acc + u64::from(c) > half {
+            // Linear within the bin, which spans `i - 1/2 .. i + 1/2`.
             let frac = (half - acc) as f32 / c as f32;
-            return lo + (i as f32 + frac) / k;
+            return (lo + (i as f32 - 0.5 + frac) / k).clamp(lo, hi);
         }
         acc += u64::from(c);
     }
@@ -292,14 +356,22 @@ pub const REFERENCE_LATTICE: usize = 2;
 /// of thousands of pixels on a frame: the surface level is as well determined, and the
 /// histogram costs a quarter).
 pub fn reference_level(img: &FloatImage) -> f32 {
-    let step = REFERENCE_LATTICE;
-    let mut lattice = Vec::with_capacity(img.data.len() / (step * step) + img.width + 1);
-    for row in img.data.chunks_exact(img.width.max(1)).step_by(step) {
-        let mut u = 0;
-        while u < row.len() {
-            lattice.push(row[u]);
-            u += step;
-        }
+    super::avx2::with_avx2(
+        #[inline(always)]
+        || reference_level_impl(img),
+    )
+}
+
+#[inline(always)]
+fn reference_level_impl(img: &FloatImage) -> f32 {
+    const STEP: usize = REFERENCE_LATTICE;
+    let mut lattice = Vec::with_capacity(img.data.len() / (STEP * STEP) + img.width + 1);
+    for row in img.data.chunks_exact(img.width.max(1)).step_by(STEP) {
+        // Every STEP-th value by whole groups (a loop that vectorises), then the rest.
+        let groups = row.chunks_exact(STEP);
+        let rest = groups.remainder().first().copied();
+        lattice.extend(groups.map(|g| g[0]));
+        lattice.extend(rest);
     }
     median(&lattice)
 }
@@ -319,15 +391,15 @@ fn round_to_level(y: f32) -> u8 {
 /// (min -> 0, max -> 255), with the median as reference level. A constant image gives an
 /// all-zero map.
 pub fn frequency_tuned(img: &FloatImage) -> ByteImage {
-    let mean = reference_level(img);
     super::avx2::with_avx2(
         #[inline(always)]
-        || frequency_tuned_impl(img, mean),
+        || frequency_tuned_impl(img),
     )
 }
 
 #[inline(always)]
-fn frequency_tuned_impl(img: &FloatImage, mean: f32) -> ByteImage {
+fn frequency_tuned_impl(img: &FloatImage) -> ByteImage {
+    let mean = reference_level_impl(img);
     let blurred = blur_impl(img);
     let s: Vec<f32> = blurred.data.iter().map(|&x| (x - mean).abs()).collect();
     let (lo, hi) = s
@@ -391,24 +463,32 @@ mod tests {
     fn downsample_and_range_match_their_definitions() {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        for (w, h, depth) in [
-            (37, 23, BitDepth::Eight),
-            (64, 48, BitDepth::Sixteen),
-            (5, 3, BitDepth::Eight),
+        // Every tenth pixel at full scale, none, or only the last pixel (in the columns and
+        // rows the blocks drop): the full-scale count is taken only when one is present.
+        for (w, h, depth, saturation) in [
+            (37, 23, BitDepth::Eight, Some(10)),
+            (64, 48, BitDepth::Sixteen, Some(10)),
+            (5, 3, BitDepth::Eight, Some(10)),
+            (37, 23, BitDepth::Eight, None),
+            (64, 48, BitDepth::Sixteen, None),
+            (37, 23, BitDepth::Eight, Some(0)),
         ] {
             let max = match depth {
                 BitDepth::Eight => 255u16,
                 _ => u16::MAX,
             };
-            let data: Vec<u16> = (0..w * h)
+            let mut data: Vec<u16> = (0..w * h)
                 .map(|_| {
-                    if rng.random_range(0..10) == 0 {
+                    if saturation.is_some_and(|k| k > 0 && rng.random_range(0..k) == 0) {
                         max
                     } else {
                         rng.random_range(1..max)
                     }
                 })
                 .collect();
+            if saturation == Some(0) {
+                data[w * h - 1] = max;
+            }
             let img = GreyImage::new(w, h, depth, data).unwrap();
             for f in 1..=6 {
                 let (d, r) = downsample_with_range(&img, f);
@@ -447,6 +527,21 @@ mod tests {
             (got - exact).abs() <= 190.0 / 4096.0 * 2.0,
             "{got} vs {exact}"
         );
+    }
+
+    #[test]
+    fn median_at_the_ends_of_the_range_stays_in_it() {
+        // A flat surface (most values equal to the smallest or the largest) puts the median
+        // in an end bin, which is half as wide as the others.
+        for flat in [100.0f32, 200.0] {
+            let mut values: Vec<f32> = (0..1001).map(|i| 100.0 + i as f32 / 10.0).collect();
+            values.extend(std::iter::repeat_n(flat, 3000));
+            let m = median(&values);
+            assert!((m - flat).abs() <= 100.0 / 4095.0, "{m} vs {flat}");
+            assert!((100.0..=200.0).contains(&m));
+        }
+        assert_eq!(median(&[]), 0.0);
+        assert_eq!(median(&[7.0; 5]), 7.0);
     }
 
     #[test]
