@@ -241,11 +241,13 @@ fn block_sums<T: Copy + Into<u32>>(sums: &[T], f: usize, norm: f32, out: &mut Ve
 
 /// Separable 5-tap binomial blur (1 4 6 4 1)/16, σ = 1 px, with clamped borders.
 pub fn binomial_blur(img: &FloatImage) -> FloatImage {
-    blur_impl(img)
+    blur_impl(img, |x| x)
 }
 
+/// The blur with `map` applied to each output value as it is stored (the saliency's
+/// distance from the reference level is taken in the same pass).
 #[inline(always)]
-fn blur_impl(img: &FloatImage) -> FloatImage {
+fn blur_impl(img: &FloatImage, map: impl Fn(f32) -> f32) -> FloatImage {
     if img.width == 0 || img.height == 0 {
         return img.clone();
     }
@@ -286,7 +288,7 @@ fn blur_impl(img: &FloatImage) -> FloatImage {
         let (r0, r1, r2, r3, r4) = (row(0), row(1), row(2), row(3), row(4));
         for (u, a) in o.iter_mut().enumerate() {
             // Same order of additions as the horizontal pass.
-            *a = K[0] * r0[u] + K[1] * r1[u] + K[2] * r2[u] + K[3] * r3[u] + K[4] * r4[u];
+            *a = map(K[0] * r0[u] + K[1] * r1[u] + K[2] * r2[u] + K[3] * r3[u] + K[4] * r4[u]);
         }
     }
     FloatImage {
@@ -400,8 +402,7 @@ pub fn frequency_tuned(img: &FloatImage) -> ByteImage {
 #[inline(always)]
 fn frequency_tuned_impl(img: &FloatImage) -> ByteImage {
     let mean = reference_level_impl(img);
-    let blurred = blur_impl(img);
-    let s: Vec<f32> = blurred.data.iter().map(|&x| (x - mean).abs()).collect();
+    let s = blur_impl(img, |x| (x - mean).abs()).data;
     let (lo, hi) = s
         .iter()
         .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
