@@ -152,50 +152,79 @@ pub fn polarity(img: &GreyImage, e: &Ellipse, search_px: f64) -> f64 {
     }
 }
 
-/// Per-normal measurements of the first phase.
-struct Normal {
-    /// Point on the ellipse and outward unit normal.
-    c: [f64; 2],
-    q: [f64; 2],
-    /// Approximate edge (sample index): centroid of the derivative around its peak.
-    centre: f64,
-    /// Inner and outer levels (signed profile) from the flanks.
-    lin: f64,
-    lout: f64,
-    /// Peak of the signed derivative.
-    peak: f64,
-    /// Offset of this normal's profile in the shared buffer.
-    offset: usize,
-}
-
 /// Half-width (normals) of the running mean of the flank levels along the contour.
 pub const LEVEL_SMOOTHING: usize = 8;
 
-/// Per-sample buffers of [`sample_inside`], one per profile sample.
+/// Normals measured together, one per lane: the per-normal arithmetic (sampling,
+/// derivative, peak, centroid, levels, crossing) runs on `[f64; LANES]` arrays, which
+/// vectorise across the normals (four f64 per AVX2 vector), where along one normal it
+/// is short, serial (the centroid's running sums) and branchy (windows that differ per
+/// normal). Windows become per-lane masks over the whole profile; the masked-out samples
+/// add exact zeros, so the sums are the same as over the windows alone.
+const LANES: usize = 8;
+
+/// One value per normal of a group.
+type Lanes = [f64; LANES];
+
+/// `f(l)` for each lane `l`.
+#[inline(always)]
+fn lanes(f: impl FnMut(usize) -> f64) -> Lanes {
+    std::array::from_fn(f)
+}
+
+/// 1 or 0: a mask weight. Masking by a product rather than a branch or a select of a
+/// load keeps the masked loops vectorised; for the finite samples the product is the
+/// sample or an exact zero.
+#[inline(always)]
+fn unit(b: bool) -> f64 {
+    if b {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// A group of `LANES` consecutive normals and their first-phase measurements.
+struct Group {
+    /// Points on the ellipse and outward unit normals (components).
+    cu: Lanes,
+    cv: Lanes,
+    qu: Lanes,
+    qv: Lanes,
+    /// Whether the lane holds a measured normal: not padding (the last group), profile
+    /// inside the image, derivative peak and centroid windows and flanks valid.
+    ok: [bool; LANES],
+    /// Approximate edge (sample index): centroid of the derivative around its peak.
+    centre: Lanes,
+    /// Inner and outer levels (signed profile) from the flanks.
+    lin: Lanes,
+    lout: Lanes,
+    /// Peak of the signed derivative.
+    peak: Lanes,
+}
+
+/// Per-sample buffers of a group, one entry per profile sample.
 struct Scratch {
     /// Offsets along the normal of the samples, `(j - m) STEP` px.
     t: Vec<f64>,
-    idx: Vec<usize>,
-    fu: Vec<f64>,
-    fv: Vec<f64>,
-    p00: Vec<u32>,
-    p10: Vec<u32>,
-    p01: Vec<u32>,
-    p11: Vec<u32>,
+    idx: Vec<[usize; LANES]>,
+    fu: Vec<Lanes>,
+    fv: Vec<Lanes>,
+    /// The four pixels of the bilinear cells, as from [`cell`].
+    cells: Vec<[[i32; LANES]; 4]>,
+    /// Positive part of the derivative.
+    deriv: Vec<Lanes>,
 }
 
 impl Scratch {
     fn new(len: usize, m: isize) -> Self {
-        let z = || vec![0u32; len];
         Self {
             t: (0..len).map(|j| (j as isize - m) as f64 * STEP).collect(),
-            idx: vec![0; len],
-            fu: vec![0.0; len],
-            fv: vec![0.0; len],
-            p00: z(),
-            p10: z(),
-            p01: z(),
-            p11: z(),
+            idx: vec![[0; LANES]; len],
+            fu: vec![[0.0; LANES]; len],
+            fv: vec![[0.0; LANES]; len],
+            cells: vec![[[0; LANES]; 4]; len],
+            deriv: vec![[0.0; LANES]; len],
         }
     }
 }
@@ -215,120 +244,219 @@ fn floor_magic(x: f64) -> (f64, u64) {
     (if down { rf - 1.0 } else { rf }, n)
 }
 
-/// The signed profile of a normal whose samples are all strictly inside the image (see
-/// [`sample_profile`]): the same arithmetic as [`bilinear`] per sample, in three passes so
+/// The four pixels of the bilinear cell whose top-left pixel has index `i`, as
+/// `[p00, p10, p01, p11]` (`p10` to the right, `p01` below).
+#[inline(always)]
+fn cell(p: &[u16], w: usize, i: usize) -> [i32; 4] {
+    // One bounds check per row pair.
+    let (r0, r1) = (&p[i..i + 2], &p[i + w..i + w + 2]);
+    [r0[0], r0[1], r1[0], r1[1]].map(i32::from)
+}
+
+/// The signed profiles of a group whose samples are all strictly inside the image (see
+/// [`sample_group`]): the same arithmetic as [`bilinear`] per sample, in three passes so
 /// that the coordinate and interpolation arithmetic vectorises (the pixel reads between
 /// them cannot).
 #[inline(always)]
-fn sample_inside(
-    p: &[u16],
-    w: usize,
-    c: [f64; 2],
-    q: [f64; 2],
-    sign: f64,
-    prof: &mut [f64],
-    s: &mut Scratch,
-) {
+fn sample_inside(img: &GreyImage, g: &Group, sign: f64, prof: &mut [Lanes], s: &mut Scratch) {
     let len = prof.len();
     let (idx, fu, fv) = (&mut s.idx[..len], &mut s.fu[..len], &mut s.fv[..len]);
+    let cells = &mut s.cells[..len];
+    let w = img.width();
     let wf = w as f64;
-    let ts = &s.t[..len];
-    for j in 0..len {
-        let t = ts[j];
-        let (u, v) = (c[0] + t * q[0], c[1] + t * q[1]);
-        // 0 <= u < w - 1 and 0 <= v < h - 1, and w h < 2^51 (caller).
-        let (u0, _) = floor_magic(u);
-        let (v0, _) = floor_magic(v);
-        fu[j] = u - u0;
-        fv[j] = v - v0;
-        // Exact: an integer below w h.
-        idx[j] = floor_magic(v0 * wf + u0).1 as usize;
+    for (((&t, idx), fu), fv) in s.t[..len].iter().zip(&mut *idx).zip(&mut *fu).zip(&mut *fv) {
+        for l in 0..LANES {
+            let (u, v) = (g.cu[l] + t * g.qu[l], g.cv[l] + t * g.qv[l]);
+            // 0 <= u < w - 1 and 0 <= v < h - 1, and w h < 2^51 (caller).
+            let (u0, _) = floor_magic(u);
+            let (v0, _) = floor_magic(v);
+            fu[l] = u - u0;
+            fv[l] = v - v0;
+            // Exact: an integer below w h.
+            idx[l] = floor_magic(v0 * wf + u0).1 as usize;
+        }
     }
-    let (p00, p10, p01, p11) = (
-        &mut s.p00[..len],
-        &mut s.p10[..len],
-        &mut s.p01[..len],
-        &mut s.p11[..len],
-    );
-    for j in 0..len {
-        let i = idx[j];
-        // One bounds check per row pair.
-        let (r0, r1) = (&p[i..i + 2], &p[i + w..i + w + 2]);
-        p00[j] = u32::from(r0[0]);
-        p10[j] = u32::from(r0[1]);
-        p01[j] = u32::from(r1[0]);
-        p11[j] = u32::from(r1[1]);
-    }
-    for j in 0..len {
-        let (fu, fv) = (fu[j], fv[j]);
-        let at = |x: &[u32]| f64::from(x[j]);
-        prof[j] = sign
-            * ((1.0 - fv) * ((1.0 - fu) * at(p00) + fu * at(p10))
-                + fv * ((1.0 - fu) * at(p01) + fu * at(p11)));
-    }
-}
-
-/// Samples the signed profile of one normal into `prof` (`prof.len()` samples from
-/// `-m STEP`); `false` when a sample falls outside the image.
-///
-/// The whole profile is inside when both ends are (the sample coordinates are monotone in
-/// the offset, also in floating point); then the samples need no clamping.
-#[inline(always)]
-fn sample_profile(
-    img: &GreyImage,
-    c: [f64; 2],
-    q: [f64; 2],
-    m: isize,
-    sign: f64,
-    prof: &mut [f64],
-    scratch: &mut Scratch,
-) -> bool {
-    let (w, h) = (img.width(), img.height());
-    let smax = m as f64 * STEP;
-    let (ua, va) = (c[0] - smax * q[0], c[1] - smax * q[1]);
-    let (ub, vb) = (c[0] + smax * q[0], c[1] + smax * q[1]);
-    let (wl, hl) = ((w - 1) as f64, (h - 1) as f64);
-    let strictly_inside = |u: f64, v: f64| u >= 0.0 && v >= 0.0 && u < wl && v < hl;
-    // For [`floor_magic`] on coordinates and pixel indices (any real image).
-    let small = w * h < 1 << 51;
-    if small && strictly_inside(ua, va) && strictly_inside(ub, vb) {
-        sample_inside(img.pixels(), w, c, q, sign, prof, scratch);
-        true
-    } else {
-        // Touching the last row or column, or outside: the clamped, checked interpolation.
-        for (j, x) in prof.iter_mut().enumerate() {
-            let s = (j as isize - m) as f64 * STEP;
-            match bilinear(img, c[0] + s * q[0], c[1] + s * q[1]) {
-                Some(g) => *x = sign * g,
-                None => return false,
+    let p = img.pixels();
+    for (idx, cells) in idx.iter().zip(&mut *cells) {
+        for l in 0..LANES {
+            let c = cell(p, w, idx[l]);
+            for k in 0..4 {
+                cells[k][l] = c[k];
             }
         }
-        true
+    }
+    for (((pj, fu), fv), c) in prof.iter_mut().zip(&*fu).zip(&*fv).zip(&*cells) {
+        for l in 0..LANES {
+            let (fu, fv) = (fu[l], fv[l]);
+            let at = |k: usize| f64::from(c[k][l]);
+            pj[l] = sign
+                * ((1.0 - fv) * ((1.0 - fu) * at(0) + fu * at(1))
+                    + fv * ((1.0 - fu) * at(2) + fu * at(3)));
+        }
     }
 }
 
-// Float to integer roundings of non-negative indices without the libm calls that `floor`,
-// `ceil` and `round` are on baseline x86-64; through i64, whose conversions are single
-// instructions (usize ones are not).
-
-/// `x.floor().max(0)`.
+/// Samples the signed profiles of a group into `prof` (`prof.len()` samples from
+/// `-m STEP`); per lane, `false` when a sample falls outside the image.
+///
+/// A whole profile is inside when both ends are (the sample coordinates are monotone in
+/// the offset, also in floating point); when all are, the samples need no clamping.
 #[inline(always)]
-fn floor_pos(x: f64) -> usize {
-    (x as i64).max(0) as usize
+fn sample_group(
+    img: &GreyImage,
+    g: &Group,
+    m: isize,
+    sign: f64,
+    prof: &mut [Lanes],
+    scratch: &mut Scratch,
+) -> [bool; LANES] {
+    let (w, h) = (img.width(), img.height());
+    let smax = m as f64 * STEP;
+    let (wl, hl) = ((w - 1) as f64, (h - 1) as f64);
+    let strictly_inside = |u: f64, v: f64| u >= 0.0 && v >= 0.0 && u < wl && v < hl;
+    let inside: [bool; LANES] = std::array::from_fn(|l| {
+        let (ua, va) = (g.cu[l] - smax * g.qu[l], g.cv[l] - smax * g.qv[l]);
+        let (ub, vb) = (g.cu[l] + smax * g.qu[l], g.cv[l] + smax * g.qv[l]);
+        strictly_inside(ua, va) && strictly_inside(ub, vb)
+    });
+    // For [`floor_magic`] on coordinates and pixel indices (any real image).
+    let small = w * h < 1 << 51;
+    if small && inside.iter().all(|&i| i) {
+        sample_inside(img, g, sign, prof, scratch);
+        return [true; LANES];
+    }
+    // Touching the last row or column, or outside: the clamped, checked interpolation,
+    // one normal at a time.
+    let mut ok = [true; LANES];
+    for (l, ok) in ok.iter_mut().enumerate() {
+        for (j, x) in prof.iter_mut().enumerate() {
+            let s = (j as isize - m) as f64 * STEP;
+            match bilinear(img, g.cu[l] + s * g.qu[l], g.cv[l] + s * g.qv[l]) {
+                Some(v) => x[l] = sign * v,
+                None => {
+                    *ok = false;
+                    break;
+                }
+            }
+        }
+        if !*ok {
+            // Finite values in the unused lane.
+            prof.iter_mut().for_each(|x| x[l] = 0.0);
+        }
+    }
+    ok
 }
 
-/// `x.ceil().max(0)`.
+/// Phase 1 on the sampled profiles of a group: derivative peak, centroid, levels (see
+/// [`edge_points`]). Sets `g.ok`, `g.centre`, `g.lin`, `g.lout` and `g.peak`.
 #[inline(always)]
-fn ceil_pos(x: f64) -> usize {
-    let t = (x as i64).max(0);
-    (if (t as f64) < x { t + 1 } else { t }) as usize
+fn measure_group(g: &mut Group, prof: &[Lanes], deriv: &mut [Lanes], half_w: f64, hw: f64) {
+    let len = prof.len();
+    let deriv = &mut deriv[..len];
+    // Central differences (the step is 0.5 px, so 2 STEP = 1), their positive part (only
+    // it is used, by the centroid) and their maximum, at the last of equal maxima as
+    // `Iterator::max_by` would give: the last index where the derivative reaches the
+    // running maximum.
+    let (mut dmax, mut jmax) = ([0.0; LANES], [0.0; LANES]);
+    deriv[0] = [0.0; LANES];
+    deriv[len - 1] = [0.0; LANES];
+    for (j, (dj, pw)) in deriv[1..len - 1]
+        .iter_mut()
+        .zip(prof.windows(3))
+        .enumerate()
+    {
+        let jf = (j + 1) as f64;
+        let (a, b) = (&pw[0], &pw[2]);
+        for l in 0..LANES {
+            let d = (b[l] - a[l]) / (2.0 * STEP);
+            let ge = d >= dmax[l];
+            dmax[l] = if ge { d } else { dmax[l] };
+            jmax[l] = if ge { jf } else { jmax[l] };
+            dj[l] = if d > 0.0 { d } else { 0.0 };
+        }
+    }
+    // Centroid of the positive derivative within +-half_w of the peak, twice; sample j is
+    // in the window [ceil(centre - half_w), floor(centre + half_w)] exactly when
+    // centre - half_w <= j <= centre + half_w.
+    let mut centre = jmax;
+    let mut ok: [bool; LANES] = std::array::from_fn(|l| g.ok[l] && dmax[l] > 0.0);
+    for _ in 0..2 {
+        let (lo, hi) = (lanes(|l| centre[l] - half_w), lanes(|l| centre[l] + half_w));
+        let (mut sw, mut sj) = ([0.0; LANES], [0.0; LANES]);
+        for (j, dj) in deriv.iter().enumerate() {
+            let jf = j as f64;
+            for l in 0..LANES {
+                let d = dj[l] * unit(jf >= lo[l] && jf <= hi[l]);
+                sw[l] += d;
+                sj[l] += d * jf;
+            }
+        }
+        for l in 0..LANES {
+            ok[l] &= sw[l] > 0.0;
+            centre[l] = sj[l] / sw[l];
+        }
+    }
+    // The levels: means over the flanks [a0, a1] and [b0, b1] beyond the window around
+    // the rounded centroid (half away from zero; centre >= 0 in the lanes that count).
+    let flank = 2.0 / STEP;
+    let last = (len - 1) as f64;
+    let jc = lanes(|l| {
+        let (f, _) = floor_magic(centre[l]);
+        if centre[l] - f >= 0.5 {
+            f + 1.0
+        } else {
+            f
+        }
+    });
+    let a0 = lanes(|l| (jc[l] - hw - flank).max(0.0));
+    let a1 = lanes(|l| (jc[l] - hw).max(0.0));
+    let b0 = lanes(|l| (jc[l] + hw).min(last));
+    let b1 = lanes(|l| (jc[l] + hw + flank).min(last));
+    let (mut sa, mut sb) = ([0.0; LANES], [0.0; LANES]);
+    for (j, pj) in prof.iter().enumerate() {
+        let jf = j as f64;
+        for l in 0..LANES {
+            sa[l] += pj[l] * unit(jf >= a0[l] && jf <= a1[l]);
+            sb[l] += pj[l] * unit(jf >= b0[l] && jf <= b1[l]);
+        }
+    }
+    for l in 0..LANES {
+        ok[l] &= a1[l] > a0[l] && b1[l] > b0[l];
+    }
+    g.ok = ok;
+    g.centre = centre;
+    g.lin = lanes(|l| sa[l] / (a1[l] - a0[l] + 1.0));
+    g.lout = lanes(|l| sb[l] / (b1[l] - b0[l] + 1.0));
+    g.peak = dmax;
 }
 
-/// `x.round()` (half away from zero) for `x >= 0`.
+/// Phase 2 on a group: the crossing of `half` (per lane; NaN for none) nearest to the
+/// centroid, as a sample index, or NaN when there is none within `+-half_w` of it.
 #[inline(always)]
-fn round_pos(x: f64) -> usize {
-    let t = (x as i64).max(0);
-    (if x - t as f64 >= 0.5 { t + 1 } else { t }) as usize
+fn crossings(g: &Group, prof: &[Lanes], half: &Lanes, half_w: f64) -> Lanes {
+    // Only a crossing within +-half_w of the centroid is kept, and the nearest crossing
+    // is within it when any is: the segments [k, k + 1) with
+    // floor(centre - half_w) <= k <= floor(centre + half_w) suffice, that is
+    // centre - half_w < k + 1 and k <= centre + half_w.
+    let lo = lanes(|l| g.centre[l] - half_w);
+    let hi = lanes(|l| g.centre[l] + half_w);
+    let (mut best, mut dist) = ([f64::NAN; LANES], [f64::INFINITY; LANES]);
+    for (k, seg) in prof.windows(2).enumerate() {
+        let kf = k as f64;
+        let (p0, p1) = (&seg[0], &seg[1]);
+        for l in 0..LANES {
+            let x = kf + (half[l] - p0[l]) / (p1[l] - p0[l]);
+            let dx = (x - g.centre[l]).abs();
+            let take = (kf + 1.0 > lo[l])
+                & (kf <= hi[l])
+                & (p0[l] <= half[l])
+                & (half[l] < p1[l])
+                & (dx < dist[l]);
+            best[l] = if take { x } else { best[l] };
+            dist[l] = if take { dx } else { dist[l] };
+        }
+    }
+    lanes(|l| if dist[l] <= half_w { best[l] } else { f64::NAN })
 }
 
 /// Sub-pixel edge points along the normals of `e`.
@@ -352,138 +480,98 @@ fn edge_points_impl(img: &GreyImage, e: &Ellipse, p: &SubpixelParams) -> Vec<[f6
     let n = ((e.perimeter() / p.spacing_px).round() as usize).max(16);
     let m = (p.search_px / STEP).round() as isize;
     let len = (2 * m + 1) as usize;
-    let mut profiles: Vec<f64> = Vec::with_capacity(n * len);
-    let mut deriv = vec![0f64; len];
-    let mut scratch = Scratch::new(len, m);
-    let mut normals: Vec<Normal> = Vec::with_capacity(n);
     let half_w = p.window_px / STEP;
-    let flank = (2.0 / STEP) as isize;
-    let hw = half_w.round() as isize;
+    let hw = half_w.round();
     let frame = Frame::new(e);
-    for (ct, st) in Anomalies::new(n) {
-        let (c, q) = frame.at(ct, st);
-        let offset = profiles.len();
-        profiles.resize(offset + len, 0.0);
-        if !sample_profile(img, c, q, m, sign, &mut profiles[offset..], &mut scratch) {
-            profiles.truncate(offset);
-            continue;
-        }
-        let prof = &profiles[offset..offset + len];
-        // Central differences (the step is 0.5 px, so 2 STEP = 1) and their maximum (a
-        // select, not a branch: the flanks' noise makes branches unpredictable), at the last
-        // of equal maxima, as `Iterator::max_by` would give.
-        let mut dmax = 0.0;
-        deriv[0] = 0.0;
-        deriv[len - 1] = 0.0;
-        for j in 1..len - 1 {
-            let d = (prof[j + 1] - prof[j - 1]) / (2.0 * STEP);
-            // Only its positive part is used (by the centroid).
-            deriv[j] = if d > 0.0 { d } else { 0.0 };
-            dmax = if d > dmax { d } else { dmax };
-        }
-        if !(dmax > 0.0) {
-            profiles.truncate(offset);
-            continue;
-        }
-        let jmax = deriv.iter().rposition(|&d| d == dmax).unwrap_or(0);
-        let mut centre = jmax as f64;
-        let mut ok = true;
-        for _ in 0..2 {
-            let lo = ceil_pos(centre - half_w);
-            let hi = floor_pos(centre + half_w).min(len - 1);
-            let (mut sw, mut sj) = (0.0, 0.0);
-            let mut jf = lo as f64;
-            for &d in &deriv[lo..=hi] {
-                // The positive part (an exact zero otherwise), as stored.
-                sw += d;
-                sj += d * jf;
-                jf += 1.0;
-            }
-            if sw <= 0.0 {
-                ok = false;
-                break;
-            }
-            centre = sj / sw;
-        }
-        if !ok {
-            profiles.truncate(offset);
-            continue;
-        }
-        let jc = round_pos(centre) as isize;
-        let (a0, a1) = ((jc - hw - flank).max(0), (jc - hw).max(0));
-        let (b0, b1) = (
-            (jc + hw).min(len as isize - 1),
-            (jc + hw + flank).min(len as isize - 1),
-        );
-        if a1 <= a0 || b1 <= b0 {
-            profiles.truncate(offset);
-            continue;
-        }
-        let mean = |x0: isize, x1: isize| {
-            prof[x0 as usize..=x1 as usize].iter().sum::<f64>() / (x1 - x0 + 1) as f64
+    // Phase 1, a group of LANES consecutive normals at a time (the last one padded with
+    // copies of the last normal, marked not ok); the profiles of group `i` are rows
+    // `i len..(i + 1) len`.
+    let n_groups = n.div_ceil(LANES);
+    let mut groups: Vec<Group> = Vec::with_capacity(n_groups);
+    let mut profiles: Vec<Lanes> = vec![[0.0; LANES]; n_groups * len];
+    let mut scratch = Scratch::new(len, m);
+    let mut anomalies = Anomalies::new(n);
+    for prof in profiles.chunks_exact_mut(len) {
+        let mut g = Group {
+            cu: [0.0; LANES],
+            cv: [0.0; LANES],
+            qu: [0.0; LANES],
+            qv: [0.0; LANES],
+            ok: [false; LANES],
+            centre: [0.0; LANES],
+            lin: [0.0; LANES],
+            lout: [0.0; LANES],
+            peak: [0.0; LANES],
         };
-        normals.push(Normal {
-            c,
-            q,
-            centre,
-            lin: mean(a0, a1),
-            lout: mean(b0, b1),
-            peak: dmax,
-            offset,
-        });
+        for l in 0..LANES {
+            if let Some((ct, st)) = anomalies.next() {
+                let (c, q) = frame.at(ct, st);
+                (g.cu[l], g.cv[l], g.qu[l], g.qv[l]) = (c[0], c[1], q[0], q[1]);
+                g.ok[l] = true;
+            } else {
+                (g.cu[l], g.cv[l], g.qu[l], g.qv[l]) = (g.cu[0], g.cv[0], g.qu[0], g.qv[0]);
+            }
+        }
+        let inside = sample_group(img, &g, m, sign, prof, &mut scratch);
+        for (ok, inside) in g.ok.iter_mut().zip(inside) {
+            *ok &= inside;
+        }
+        measure_group(&mut g, prof, &mut scratch.deriv, half_w, hw);
+        groups.push(g);
     }
-    if normals.is_empty() {
+    // The measured normals, in order, as (group, lane).
+    let measured: Vec<(usize, usize)> = groups
+        .iter()
+        .enumerate()
+        .flat_map(|(i, g)| (0..LANES).filter(|&l| g.ok[l]).map(move |l| (i, l)))
+        .collect();
+    if measured.is_empty() {
         return Vec::new();
     }
-    let mut peaks: Vec<f64> = normals.iter().map(|f| f.peak).collect();
+    let mut peaks: Vec<f64> = measured.iter().map(|&(i, l)| groups[i].peak[l]).collect();
     let mid = peaks.len() / 2;
     let (_, med, _) = peaks.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     let min_peak = *med / 3.0;
-    let nn = normals.len();
+    let nn = measured.len();
     let kk = LEVEL_SMOOTHING.min((nn - 1) / 2);
-    // Running sums of the levels (cyclic) for the smoothing window.
-    let mut out = Vec::with_capacity(nn);
+    let lin = |k: usize| {
+        let (i, l) = measured[k];
+        groups[i].lin[l]
+    };
+    let lout = |k: usize| {
+        let (i, l) = measured[k];
+        groups[i].lout[l]
+    };
+    // Phase 2: the mid-levels, from running sums of the levels (cyclic) over the
+    // smoothing window, per lane (NaN: no point), then the crossings a group at a time.
+    let mut halves = vec![[f64::NAN; LANES]; n_groups];
     let (mut sin, mut sout) = (0.0, 0.0);
     for i in 0..=2 * kk {
         let j = (i + nn - kk) % nn;
-        sin += normals[j].lin;
-        sout += normals[j].lout;
+        sin += lin(j);
+        sout += lout(j);
     }
     let wn = (2 * kk + 1) as f64;
-    for i in 0..nn {
-        if i > 0 {
-            let (add, drop) = ((i + kk) % nn, (i + nn - kk - 1) % nn);
-            sin += normals[add].lin - normals[drop].lin;
-            sout += normals[add].lout - normals[drop].lout;
+    for (k, &(i, l)) in measured.iter().enumerate() {
+        if k > 0 {
+            let (add, drop) = ((k + kk) % nn, (k + nn - kk - 1) % nn);
+            sin += lin(add) - lin(drop);
+            sout += lout(add) - lout(drop);
         }
-        let nrm = &normals[i];
-        if nrm.peak < min_peak {
-            continue;
+        if groups[i].peak[l] >= min_peak {
+            halves[i][l] = 0.5 * (sin + sout) / wn;
         }
-        let half = 0.5 * (sin + sout) / wn;
-        let prof = &profiles[nrm.offset..nrm.offset + len];
-        // Only a crossing within +-half_w of the centroid is kept, and the nearest crossing
-        // is within it when any is: the segments [k, k + 1) that can hold one suffice.
-        let k0 = floor_pos(nrm.centre - half_w);
-        let k1 = floor_pos(nrm.centre + half_w).min(len - 2);
-        let mut best: Option<f64> = None;
-        for k in k0..=k1 {
-            let (p0, p1) = (prof[k], prof[k + 1]);
-            if p0 <= half && half < p1 {
-                let x = k as f64 + (half - p0) / (p1 - p0);
-                if best.is_none_or(|b| (x - nrm.centre).abs() < (b - nrm.centre).abs()) {
-                    best = Some(x);
-                }
+    }
+    let mut out = Vec::with_capacity(nn);
+    for ((g, prof), half) in groups.iter().zip(profiles.chunks_exact(len)).zip(&halves) {
+        let x = crossings(g, prof, half, half_w);
+        for (l, &x) in x.iter().enumerate() {
+            if x.is_nan() {
+                continue;
             }
+            let s = (x - m as f64) * STEP;
+            out.push([g.cu[l] + s * g.qu[l], g.cv[l] + s * g.qv[l]]);
         }
-        let Some(x) = best else {
-            continue;
-        };
-        if (x - nrm.centre).abs() > half_w {
-            continue;
-        }
-        let s = (x - m as f64) * STEP;
-        out.push([nrm.c[0] + s * nrm.q[0], nrm.c[1] + s * nrm.q[1]]);
     }
     out
 }
@@ -493,7 +581,47 @@ mod tests {
     use super::*;
     use crate::image::BitDepth;
 
-    /// The profile of [`sample_profile`] with the checked [`bilinear`] at every sample.
+    /// Per-normal measurements of the first phase.
+    struct Normal {
+        /// Point on the ellipse and outward unit normal.
+        c: [f64; 2],
+        q: [f64; 2],
+        /// Approximate edge (sample index): centroid of the derivative around its peak.
+        centre: f64,
+        /// Inner and outer levels (signed profile) from the flanks.
+        lin: f64,
+        lout: f64,
+        /// Peak of the signed derivative.
+        peak: f64,
+        /// Offset of this normal's profile in the shared buffer.
+        offset: usize,
+    }
+
+    // Float to integer roundings of non-negative indices without the libm calls that `floor`,
+    // `ceil` and `round` are on baseline x86-64; through i64, whose conversions are single
+    // instructions (usize ones are not).
+
+    /// `x.floor().max(0)`.
+    #[inline(always)]
+    fn floor_pos(x: f64) -> usize {
+        (x as i64).max(0) as usize
+    }
+
+    /// `x.ceil().max(0)`.
+    #[inline(always)]
+    fn ceil_pos(x: f64) -> usize {
+        let t = (x as i64).max(0);
+        (if (t as f64) < x { t + 1 } else { t }) as usize
+    }
+
+    /// `x.round()` (half away from zero) for `x >= 0`.
+    #[inline(always)]
+    fn round_pos(x: f64) -> usize {
+        let t = (x as i64).max(0);
+        (if x - t as f64 >= 0.5 { t + 1 } else { t }) as usize
+    }
+
+    /// The profile of one normal with the checked [`bilinear`] at every sample.
     fn reference_profile(
         img: &GreyImage,
         c: [f64; 2],
