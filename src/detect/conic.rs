@@ -245,6 +245,351 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
     Ok(conic)
 }
 
+/// A 3x3 matrix as rows, for [`fit_ellipse_conic6`].
+type M3 = [[f64; 3]; 3];
+
+/// `a b` in nalgebra's order of operations (each entry the left-to-right sum over k).
+#[inline(always)]
+fn mul3(a: &M3, b: &M3) -> M3 {
+    let mut c = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+        }
+    }
+    c
+}
+
+/// `a x` in nalgebra's order of operations.
+#[inline(always)]
+fn mul3v(a: &M3, x: &[f64; 3]) -> [f64; 3] {
+    let row = |i: usize| a[i][0] * x[0] + a[i][1] * x[1] + a[i][2] * x[2];
+    [row(0), row(1), row(2)]
+}
+
+#[inline(always)]
+fn transpose3(a: &M3) -> M3 {
+    [
+        [a[0][0], a[1][0], a[2][0]],
+        [a[0][1], a[1][1], a[2][1]],
+        [a[0][2], a[1][2], a[2][2]],
+    ]
+}
+
+/// `0.5 (a + a^T)`, as in [`fit_conic_direct`].
+#[inline(always)]
+fn symmetrised3(a: &M3) -> M3 {
+    let mut c = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            c[i][j] = 0.5 * (a[i][j] + a[j][i]);
+        }
+    }
+    c
+}
+
+/// The determinant by nalgebra's 3x3 formula (first-row cofactor expansion).
+#[inline(always)]
+fn det3(m: &M3) -> f64 {
+    let minor_12_23 = m[1][1] * m[2][2] - m[2][1] * m[1][2];
+    let minor_11_23 = m[1][0] * m[2][2] - m[2][0] * m[1][2];
+    let minor_11_22 = m[1][0] * m[2][1] - m[2][0] * m[1][1];
+    m[0][0] * minor_12_23 - m[0][1] * minor_11_23 + m[0][2] * minor_11_22
+}
+
+/// The inverse by nalgebra's 3x3 formula (`try_inverse`), `None` for a zero determinant.
+#[inline(always)]
+fn inverse3(m: &M3) -> Option<M3> {
+    let [[m11, m12, m13], [m21, m22, m23], [m31, m32, m33]] = *m;
+    let minor_m12_m23 = m22 * m33 - m32 * m23;
+    let minor_m11_m23 = m21 * m33 - m31 * m23;
+    let minor_m11_m22 = m21 * m32 - m31 * m22;
+    let det = m11 * minor_m12_m23 - m12 * minor_m11_m23 + m13 * minor_m11_m22;
+    if det == 0.0 {
+        return None;
+    }
+    Some([
+        [
+            minor_m12_m23 / det,
+            (m13 * m32 - m33 * m12) / det,
+            (m12 * m23 - m22 * m13) / det,
+        ],
+        [
+            -minor_m11_m23 / det,
+            (m11 * m33 - m31 * m13) / det,
+            (m13 * m21 - m23 * m11) / det,
+        ],
+        [
+            minor_m11_m22 / det,
+            (m12 * m31 - m32 * m11) / det,
+            (m11 * m22 - m21 * m12) / det,
+        ],
+    ])
+}
+
+/// The lower Cholesky factor by nalgebra's algorithm (`Cholesky::new`, then `l()`), `None`
+/// when a pivot is zero, negative or NaN (not positive).
+#[inline(always)]
+fn cholesky3(m: &M3) -> Option<M3> {
+    let root = |v: f64| (v > 0.0).then(|| v.sqrt());
+    let d0 = root(m[0][0])?;
+    let (l10, l20) = (m[1][0] / d0, m[2][0] / d0);
+    let m11 = -l10 * l10 + m[1][1];
+    let m21 = -l10 * l20 + m[2][1];
+    let d1 = root(m11)?;
+    let l21 = m21 / d1;
+    let m22 = -l20 * l20 + m[2][2];
+    let m22 = -l21 * l21 + m22;
+    let d2 = root(m22)?;
+    Some([[d0, 0.0, 0.0], [l10, d1, 0.0], [l20, l21, d2]])
+}
+
+/// The largest eigenvalue of the symmetric `a` as [`sym3::eigenvalues`] computes it (its
+/// first entry, with the same operations; the other two are not needed).
+#[inline(always)]
+fn largest_eigenvalue3(a: &M3) -> f64 {
+    let p1 = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
+    if p1 == 0.0 {
+        // Diagonal (rare): the reference sorts the diagonal.
+        return sym3::eigenvalues(&Matrix3::from_fn(|i, j| a[i][j]))[0];
+    }
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    let (d0, d1, d2) = (a[0][0] - q, a[1][1] - q, a[2][2] - q);
+    let p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1;
+    if !(p2 > 0.0) {
+        return a[0][0];
+    }
+    let p = (p2 / 6.0).sqrt();
+    // (A - q I) / p, the identity times q included as nalgebra forms it.
+    let mut b = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            b[i][j] = (a[i][j] - if i == j { q } else { 0.0 * q }) / p;
+        }
+    }
+    let r = (0.5 * det3(&b)).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    q + 2.0 * p * phi.cos()
+}
+
+/// The unit eigenvector of the symmetric `a` for `lambda` as [`sym3::eigenvector`] computes
+/// it (same operations), `None` when it would be `None`.
+#[inline(always)]
+fn eigenvector3(a: &M3, lambda: f64) -> Option<[f64; 3]> {
+    let mut m = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = a[i][j] - if i == j { lambda } else { 0.0 * lambda };
+        }
+    }
+    let cross = |x: &[f64; 3], y: &[f64; 3]| {
+        [
+            x[1] * y[2] - x[2] * y[1],
+            x[2] * y[0] - x[0] * y[2],
+            x[0] * y[1] - x[1] * y[0],
+        ]
+    };
+    let norm2 = |v: &[f64; 3]| 0.0 + (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    let candidates = [
+        cross(&m[0], &m[1]),
+        cross(&m[0], &m[2]),
+        cross(&m[1], &m[2]),
+    ];
+    // `max_by` keeps the last of equal maxima.
+    let mut best = &candidates[0];
+    for c in &candidates[1..] {
+        if norm2(c).total_cmp(&norm2(best)).is_ge() {
+            best = c;
+        }
+    }
+    let n = norm2(best).sqrt();
+    // Frobenius norm, column by column.
+    let col = |j: usize| m[0][j] * m[0][j] + m[1][j] * m[1][j] + m[2][j] * m[2][j];
+    let scale = (0.0 + col(0) + col(1) + col(2)).sqrt();
+    (n > 1e-13 * scale * scale && n.is_finite()).then(|| [best[0] / n, best[1] / n, best[2] / n])
+}
+
+/// A conic from [`fit_ellipse_conic6`] with its centre and its value there.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct CentredConic {
+    /// The conic, exactly as [`fit_conic_direct`] returns it.
+    pub conic: Conic,
+    /// Centre column coordinate u (px).
+    pub cu: f64,
+    /// Centre row coordinate v (px).
+    pub cv: f64,
+    /// The conic's value at the centre (non-zero, of the sign opposite to `A` and `C`): the
+    /// conic is `A x^2 + B x y + C y^2 + f0` with `(x, y)` the point minus the centre.
+    pub f0: f64,
+}
+
+/// [`fit_ellipse_direct`] of six points without the conversion to centre form: `Some`
+/// exactly when `fit_ellipse_direct(points)` is `Ok`, and then the conic is the one
+/// [`fit_conic_direct`] returns, bit for bit, so that [`Ellipse::from_conic`] of it is that
+/// ellipse. The operations are those of [`fit_conic_direct`], [`Ellipse::from_conic`] and
+/// the spread test, in the same order, written out for 3x3 matrices (nalgebra's general
+/// routines cost about as much as the arithmetic); the angle, which needs `atan2`, is not
+/// computed. The voting fits hundreds of six-point candidates per frame.
+//= spec/detector.md#conic-fit
+//# The direct fit MUST return a real ellipse or an error; it MUST NOT return a hyperbola, a
+//# parabola, an imaginary ellipse or an ellipse more than 20 times larger than the spread of the
+//# points.
+pub fn fit_ellipse_conic6(points: &[[f64; 2]; 6]) -> Option<CentredConic> {
+    if !points.iter().all(|p| p[0].is_finite() && p[1].is_finite()) {
+        return None;
+    }
+    let n = 6.0;
+    let (mu, mv) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p[0] / n, b + p[1] / n));
+    let mut dist = [0.0; 6];
+    for (d, p) in dist.iter_mut().zip(points) {
+        *d = ((p[0] - mu).powi(2) + (p[1] - mv).powi(2)).sqrt();
+    }
+    let mean_dist = dist.iter().fold(0.0, |a, d| a + d) / n;
+    if !(mean_dist > 0.0) || mean_dist < 1e-9 * (mu.abs() + mv.abs() + 1.0) {
+        return None;
+    }
+    let s = std::f64::consts::SQRT_2 / mean_dist;
+    let mut mom = [0.0f64; 14];
+    for p in points {
+        let x = (p[0] - mu) * s;
+        let y = (p[1] - mv) * s;
+        let (xx, xy, yy) = (x * x, x * y, y * y);
+        let terms = [
+            xx * xx,
+            xx * xy,
+            xx * yy,
+            xy * yy,
+            yy * yy,
+            xx * x,
+            xx * y,
+            x * yy,
+            y * yy,
+            xx,
+            xy,
+            yy,
+            x,
+            y,
+        ];
+        for (m, t) in mom.iter_mut().zip(terms) {
+            *m += t;
+        }
+    }
+    let [x4, x3y, x2y2, xy3, y4, x3, x2y, xy2, y3, x2, xy, y2, x1, y1] = mom;
+    let s1 = [[x4, x3y, x2y2], [x3y, x2y2, xy3], [x2y2, xy3, y4]];
+    let s2 = [[x3, x2y, x2], [x2y, xy2, xy], [xy2, y3, y2]];
+    let s3 = [[x2, xy, x1], [xy, y2, y1], [x1, y1, n]];
+    let (sxx, sxy, syy) = (x2, xy, y2);
+    let root = ((sxx - syy).powi(2) + 4.0 * sxy * sxy).sqrt();
+    let (l_hi, l_lo) = (0.5 * (sxx + syy + root), 0.5 * (sxx + syy - root));
+    let (s3_min, s3_max) = (l_lo.min(n), l_hi.max(n));
+    if !(s3_min > 1e-10 * s3_max) {
+        return None;
+    }
+    let s3_inv = inverse3(&s3)?;
+    let mut neg_s3_inv = s3_inv;
+    for x in neg_s3_inv.iter_mut().flatten() {
+        *x = -*x;
+    }
+    let t = mul3(&neg_s3_inv, &transpose3(&s2));
+    let s2t = mul3(&s2, &t);
+    let mut m = s1;
+    for (r, s) in m.iter_mut().zip(&s2t) {
+        for (x, y) in r.iter_mut().zip(s) {
+            *x += y;
+        }
+    }
+    let m = symmetrised3(&m);
+    let tr = 0.0 + m[0][0] + m[1][1] + m[2][2];
+    let det = det3(&m);
+    if !(tr > 0.0 && det > 1e-13 * tr * tr * tr) {
+        // M is (nearly) singular: the rare exact-conic case, left to the general fit.
+        return centred(fit_conic_direct(points).ok()?, &dist);
+    }
+    let l = cholesky3(&m)?;
+    let l_inv = inverse3(&l)?;
+    let c1 = [[0.0, 0.0, 2.0], [0.0, -1.0, 0.0], [2.0, 0.0, 0.0]];
+    let k = symmetrised3(&mul3(&mul3(&l_inv, &c1), &transpose3(&l_inv)));
+    let lambda = largest_eigenvalue3(&k);
+    if !(lambda > 0.0) {
+        return None;
+    }
+    let b = eigenvector3(&k, lambda)?;
+    let a1 = mul3v(&transpose3(&l_inv), &b);
+    if !(4.0 * a1[0] * a1[2] - a1[1] * a1[1] > 0.0) {
+        return None;
+    }
+    let a2 = mul3v(&t, &a1);
+    let (qa, qb, qc, qd, qe, qf) = (a1[0], a1[1], a1[2], a2[0], a2[1], a2[2]);
+    let (s2_, mu2, mv2) = (s * s, mu, mv);
+    let a = qa * s2_;
+    let b = qb * s2_;
+    let c = qc * s2_;
+    let d = qd * s - 2.0 * a * mu2 - b * mv2;
+    let e = qe * s - b * mu2 - 2.0 * c * mv2;
+    let f = qa * s2_ * mu2 * mu2 + qb * s2_ * mu2 * mv2 + qc * s2_ * mv2 * mv2
+        - qd * s * mu2
+        - qe * s * mv2
+        + qf;
+    let conic = [a, b, c, d, e, f];
+    if !conic.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    centred(conic, &dist)
+}
+
+/// The checks of [`Ellipse::from_conic`] (same operations; the angle is always finite and
+/// not computed) and the spread test of [`fit_ellipse_direct`], with the centroid and the
+/// distances from the centroid that the fit computed (the same expressions as in
+/// [`spread`]).
+#[inline(always)]
+fn centred(conic: Conic, dist: &[f64; 6]) -> Option<CentredConic> {
+    let [a, b, c, d, e, f] = conic;
+    if !conic.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let disc = 4.0 * a * c - b * b;
+    let scale = a.abs().max(b.abs()).max(c.abs());
+    if scale == 0.0 || disc <= 1e-12 * scale * scale {
+        return None;
+    }
+    let u0 = (b * e - 2.0 * c * d) / disc;
+    let v0 = (b * d - 2.0 * a * e) / disc;
+    let f0 = a * u0 * u0 + b * u0 * v0 + c * v0 * v0 + d * u0 + e * v0 + f;
+    let mean = 0.5 * (a + c);
+    let rad = (0.25 * (a - c).powi(2) + 0.25 * b * b).sqrt();
+    let (l1, l2) = (mean - rad, mean + rad);
+    let s1 = -f0 / l1;
+    let s2 = -f0 / l2;
+    if !(s1 > 0.0 && s2 > 0.0) {
+        return None;
+    }
+    let (amaj, amin) = if l1.abs() <= l2.abs() {
+        (s1.sqrt(), s2.sqrt())
+    } else {
+        (s2.sqrt(), s1.sqrt())
+    };
+    // Ellipse::new's checks; its semi-major axis is the larger of the two.
+    if !(u0.is_finite() && v0.is_finite() && amaj.is_finite() && amin.is_finite())
+        || amaj <= 0.0
+        || amin <= 0.0
+    {
+        return None;
+    }
+    let semi_major = if amaj >= amin { amaj } else { amin };
+    let spread = dist.iter().copied().fold(0.0, f64::max);
+    if !(semi_major <= MAX_AXIS_OVER_SPREAD * spread) {
+        return None;
+    }
+    Some(CentredConic {
+        conic,
+        cu: u0,
+        cv: v0,
+        f0,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -313,5 +658,83 @@ mod tests {
             })
             .collect();
         assert!(fit_ellipse_direct(&pts).is_err());
+    }
+
+    /// Six-point sets of the kinds the voting draws: points of a random ellipse, rounded
+    /// to the pixel grid or with noise, mixed with clutter, plus near-degenerate sets.
+    fn random_six(rng: &mut rand_chacha::ChaCha8Rng) -> [[f64; 2]; 6] {
+        use rand::RngExt;
+        let e = Ellipse::new(
+            rng.random_range(0.0..400.0),
+            rng.random_range(0.0..300.0),
+            rng.random_range(2.0..80.0),
+            rng.random_range(1.0..80.0),
+            rng.random_range(-2.0..2.0),
+        )
+        .unwrap();
+        let kind = rng.random_range(0..6u32);
+        std::array::from_fn(|i| {
+            let t: f64 = if kind == 4 {
+                // A short arc.
+                0.05 * i as f64
+            } else {
+                rng.random_range(0.0..std::f64::consts::TAU)
+            };
+            let p = e.point_at(t);
+            match kind {
+                0 => [p[0].round(), p[1].round()],
+                1 => p,
+                2 => [
+                    p[0] + rng.random_range(-1.0..1.0),
+                    p[1] + rng.random_range(-1.0..1.0),
+                ],
+                3 if i % 2 == 0 => [
+                    rng.random_range(0.0..400.0f64).round(),
+                    rng.random_range(0.0..300.0f64).round(),
+                ],
+                // Collinear, rounded.
+                5 if i < 4 => [(10.0 + 3.0 * i as f64).round(), (20.0 + 2.0 * i as f64)],
+                _ => [p[0].round(), p[1].round()],
+            }
+        })
+    }
+
+    #[test]
+    fn six_point_fit_is_the_direct_fit_bit_for_bit() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (mut ok, mut err) = (0, 0);
+        for _ in 0..200_000 {
+            let six = random_six(&mut rng);
+            let want = fit_ellipse_direct(&six);
+            let got = fit_ellipse_conic6(&six);
+            match (&want, got) {
+                (Ok(e), Some(c)) => {
+                    ok += 1;
+                    let conic = fit_conic_direct(&six).unwrap();
+                    assert_eq!(c.conic.map(f64::to_bits), conic.map(f64::to_bits));
+                    assert_eq!(Ellipse::from_conic(&c.conic).as_ref(), Some(e));
+                    assert!(c.cu.to_bits() == e.cu.to_bits() && c.cv.to_bits() == e.cv.to_bits());
+                }
+                (Err(_), None) => err += 1,
+                _ => panic!("{six:?}: {want:?} but {got:?}"),
+            }
+        }
+        // Both outcomes are exercised.
+        assert!(ok > 100_000 && err > 10_000, "{ok} {err}");
+        // Degenerate and non-finite sets.
+        let same = [[3.0, 4.0]; 6];
+        assert!(fit_ellipse_conic6(&same).is_none());
+        let mut nan = [
+            [1.0, 2.0],
+            [3.0, 1.0],
+            [5.0, 7.0],
+            [2.0, 9.0],
+            [0.0, 5.0],
+            [4.0, 4.0],
+        ];
+        assert!(fit_ellipse_conic6(&nan).is_some());
+        nan[2][0] = f64::NAN;
+        assert!(fit_ellipse_conic6(&nan).is_none());
     }
 }

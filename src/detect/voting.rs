@@ -13,8 +13,13 @@
 //! (Sampson distance) of the candidate. Ties go to the earlier candidate. The winner is then
 //! refit (direct least squares) to its own voters, which removes the six-point noise before
 //! the snake starts.
+//!
+//! The candidates are scored on their conics ([`fit_ellipse_conic6`]: the same fit and the
+//! same validity checks, without the conversion to centre form): the Sampson distance
+//! `f / |grad f|` does not depend on the conic's scale, so the test needs neither the axes
+//! nor the angle. Only the winner is converted to an [`Ellipse`].
 
-use super::conic::fit_ellipse_direct;
+use super::conic::{fit_ellipse_conic6, fit_ellipse_direct, CentredConic};
 use super::ellipse::Ellipse;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -52,22 +57,42 @@ fn voter_test(e: &Ellipse, eps_d: f64) -> impl Fn([f64; 2]) -> bool {
     }
 }
 
+/// [`voter_test`] on a candidate's conic `f = A x^2 + B x y + C y^2 + f0` (`(x, y)` the point
+/// minus the centre): with `g = grad f = (2A x + B y, B x + 2C y)`, `2 f = x g_x + y g_y + 2 f0`
+/// (Euler), and the test is `(2 f)^2 <= 4 eps_d^2 |g|^2`. The same test as [`voter_test`] on
+/// the conic's ellipse up to rounding (a point within rounding of the `eps_d` boundary may
+/// vote differently); at the centre `g = 0` and the point never votes.
+#[inline(always)]
+fn conic_voter_test(k: &CentredConic, eps_d: f64) -> impl Fn([f64; 2]) -> bool {
+    let [a, b, c, ..] = k.conic;
+    let (a2, c2, f2) = (2.0 * a, 2.0 * c, 2.0 * k.f0);
+    let (cu, cv) = (k.cu, k.cv);
+    let k4 = 4.0 * eps_d * eps_d;
+    move |p: [f64; 2]| {
+        let (x, y) = (p[0] - cu, p[1] - cv);
+        let gx = a2 * x + b * y;
+        let gy = b * x + c2 * y;
+        let h = x * gx + y * gy + f2;
+        h * h <= k4 * (gx * gx + gy * gy)
+    }
+}
+
 /// Counts the points within `eps_d` of the ellipse.
 pub fn count_votes(e: &Ellipse, points: &[[f64; 2]], eps_d: f64) -> usize {
     let votes = voter_test(e, eps_d);
     points.iter().filter(|p| votes(**p)).count()
 }
 
-/// The votes for `e` when there is no best yet (`to_beat = None`) or when they are more
-/// than the best's `to_beat`, else `None`; the count stops as soon as the remaining points
-/// cannot lift it above `to_beat`.
+/// The votes for the candidate `k` when there is no best yet (`to_beat = None`) or when
+/// they are more than the best's `to_beat`, else `None`; the count stops as soon as the
+/// remaining points cannot lift it above `to_beat`.
 fn count_votes_beating(
-    e: &Ellipse,
+    k: &CentredConic,
     points: &[[f64; 2]],
     eps_d: f64,
     to_beat: Option<usize>,
 ) -> Option<usize> {
-    let votes = voter_test(e, eps_d);
+    let votes = conic_voter_test(k, eps_d);
     let n = points.len();
     // With `votes > to_beat`, at most `n - to_beat - 1` points may miss.
     let miss_limit = match to_beat {
@@ -95,7 +120,7 @@ pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote
         return None;
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut best: Option<(Ellipse, usize)> = None;
+    let mut best: Option<(CentredConic, usize)> = None;
     let mut candidates = 0;
     let mut draws = 0;
     while candidates < m && draws < 4 * m {
@@ -109,19 +134,31 @@ pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote
                 k += 1;
             }
         }
-        let six: [[f64; 2]; 6] = idx.map(|i| points[i]);
-        let Ok(e) = fit_ellipse_direct(&six) else {
+        let six = [
+            points[idx[0]],
+            points[idx[1]],
+            points[idx[2]],
+            points[idx[3]],
+            points[idx[4]],
+            points[idx[5]],
+        ];
+        // Exactly the draws for which `fit_ellipse_direct` gives an ellipse.
+        let Some(conic) = fit_ellipse_conic6(&six) else {
             continue;
         };
         candidates += 1;
         // Only a candidate with more votes than the best so far can replace it, so the
         // count stops once that is out of reach (same winner, fewer distance evaluations).
         let to_beat = best.as_ref().map(|(_, v)| *v);
-        if let Some(votes) = count_votes_beating(&e, points, eps_d, to_beat) {
-            best = Some((e, votes));
+        if let Some(votes) = count_votes_beating(&conic, points, eps_d, to_beat) {
+            best = Some((conic, votes));
         }
     }
-    let (e, votes) = best?;
+    let (conic, _) = best?;
+    // The winner's ellipse is the one `fit_ellipse_direct` gives for its six points; its
+    // votes are recounted by the ellipse's own test, as for the refit below.
+    let e = Ellipse::from_conic(&conic.conic)?;
+    let votes = count_votes(&e, points, eps_d);
     let is_voter = voter_test(&e, eps_d);
     let voters: Vec<[f64; 2]> = points.iter().filter(|p| is_voter(**p)).copied().collect();
     let refined = fit_ellipse_direct(&voters).unwrap_or(e);
@@ -164,6 +201,16 @@ mod tests {
         assert!(a.votes >= 195, "{a:?}");
     }
 
+    /// The candidate test's view of an ellipse: its conic, centre and value -1 there.
+    fn centred(e: &Ellipse) -> CentredConic {
+        CentredConic {
+            conic: e.to_conic(),
+            cu: e.cu,
+            cv: e.cv,
+            f0: -1.0,
+        }
+    }
+
     #[test]
     fn early_stopped_count_agrees_with_the_full_count() {
         let e = Ellipse::new(50.0, 40.0, 20.0, 12.0, 0.3).unwrap();
@@ -177,11 +224,202 @@ mod tests {
             .collect();
         let full = count_votes(&e, &pts, 1.0);
         assert!(full > 0 && full < pts.len());
-        assert_eq!(count_votes_beating(&e, &pts, 1.0, None), Some(full));
+        let k = centred(&e);
+        assert_eq!(count_votes_beating(&k, &pts, 1.0, None), Some(full));
         for b in 0..=pts.len() + 1 {
             let want = (full > b).then_some(full);
-            assert_eq!(count_votes_beating(&e, &pts, 1.0, Some(b)), want, "b = {b}");
+            assert_eq!(count_votes_beating(&k, &pts, 1.0, Some(b)), want, "b = {b}");
         }
+    }
+
+    //= spec/detector.md#voting
+    //= type=test
+    //# The voting MUST draw six contour points at random from a generator seeded by the
+    //# configuration's `seed`, fit an ellipse to them, count the contour points within `eps_d` of it,
+    //# and keep the most-voted of `M` candidates.
+    #[test]
+    fn conic_test_is_the_ellipse_test_away_from_the_boundary() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..2000 {
+            let e = Ellipse::new(
+                rng.random_range(0.0..300.0),
+                rng.random_range(0.0..300.0),
+                rng.random_range(3.0..90.0),
+                rng.random_range(2.0..90.0),
+                rng.random_range(-2.0..2.0),
+            )
+            .unwrap();
+            let eps = rng.random_range(0.3..3.0);
+            // The conic as the fit scales it: any non-zero factor.
+            let scale: f64 =
+                rng.random_range(-3.0..3.0f64).exp() * if rng.random() { 1.0 } else { -1.0 };
+            let mut k = centred(&e);
+            k.conic = k.conic.map(|x| x * scale);
+            k.f0 = -scale;
+            let conic_votes = conic_voter_test(&k, eps);
+            let sampson = e.sampson_fn();
+            for _ in 0..50 {
+                let p = [
+                    rng.random_range(-50.0..350.0),
+                    rng.random_range(-50.0..350.0),
+                ];
+                let d = sampson(p).abs();
+                if (d - eps).abs() > 1e-9 * eps {
+                    assert_eq!(conic_votes(p), d <= eps, "{e:?} {eps} {p:?}");
+                }
+            }
+            assert!(!conic_votes([e.cu, e.cv]));
+        }
+    }
+
+    /// The vote as it was before the candidates were scored on their conics (fit converted
+    /// to an ellipse, scored in the ellipse's frame): the reference for the tests.
+    mod reference {
+        use super::super::*;
+
+        fn count_votes_beating(
+            e: &Ellipse,
+            points: &[[f64; 2]],
+            eps_d: f64,
+            to_beat: Option<usize>,
+        ) -> Option<usize> {
+            let votes = voter_test(e, eps_d);
+            let n = points.len();
+            let miss_limit = match to_beat {
+                None => n + 1,
+                Some(b) if b >= n => return None,
+                Some(b) => n - b,
+            };
+            let mut misses = 0;
+            for block in points.chunks(16) {
+                misses += block.iter().filter(|p| !votes(**p)).count();
+                if misses >= miss_limit {
+                    return None;
+                }
+            }
+            Some(n - misses)
+        }
+
+        pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote> {
+            let n = points.len();
+            if n < 6 || m == 0 {
+                return None;
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut best: Option<(Ellipse, usize)> = None;
+            let mut candidates = 0;
+            let mut draws = 0;
+            while candidates < m && draws < 4 * m {
+                draws += 1;
+                let mut idx = [0usize; 6];
+                let mut k = 0;
+                while k < 6 {
+                    let i = rng.random_range(0..n);
+                    if !idx[..k].contains(&i) {
+                        idx[k] = i;
+                        k += 1;
+                    }
+                }
+                let six: [[f64; 2]; 6] = idx.map(|i| points[i]);
+                let Ok(e) = fit_ellipse_direct(&six) else {
+                    continue;
+                };
+                candidates += 1;
+                let to_beat = best.as_ref().map(|(_, v)| *v);
+                if let Some(votes) = count_votes_beating(&e, points, eps_d, to_beat) {
+                    best = Some((e, votes));
+                }
+            }
+            let (e, votes) = best?;
+            let is_voter = voter_test(&e, eps_d);
+            let voters: Vec<[f64; 2]> = points.iter().filter(|p| is_voter(**p)).copied().collect();
+            let refined = fit_ellipse_direct(&voters).unwrap_or(e);
+            let refined_votes = count_votes(&refined, points, eps_d);
+            let (ellipse, votes) = if refined_votes >= votes {
+                (refined, refined_votes)
+            } else {
+                (e, votes)
+            };
+            Some(Vote {
+                ellipse,
+                votes,
+                vote_fraction: votes as f64 / n as f64,
+                candidates,
+            })
+        }
+    }
+
+    /// Contour-like point sets: a pixel-rounded (or noisy) ellipse, part of it missing, with
+    /// straight or scattered clutter.
+    fn random_contour(rng: &mut ChaCha8Rng) -> Vec<[f64; 2]> {
+        let e = Ellipse::new(
+            rng.random_range(40.0..280.0),
+            rng.random_range(40.0..200.0),
+            rng.random_range(4.0..40.0),
+            rng.random_range(3.0..40.0),
+            rng.random_range(-2.0..2.0),
+        )
+        .unwrap();
+        let n = rng.random_range(6..250);
+        let arc = rng.random_range(1.0..std::f64::consts::TAU);
+        let noise = [0.0, 0.3, 1.0][rng.random_range(0..3)];
+        let mut pts: Vec<[f64; 2]> = (0..n)
+            .map(|i| {
+                let p = e.point_at(arc * i as f64 / n as f64);
+                let p = [
+                    p[0] + noise * rng.random_range(-1.0..1.0),
+                    p[1] + noise * rng.random_range(-1.0..1.0),
+                ];
+                if rng.random_range(0..4) == 0 {
+                    p
+                } else {
+                    [p[0].round(), p[1].round()]
+                }
+            })
+            .collect();
+        let clutter = rng.random_range(0..n / 2 + 1);
+        let (u0, v0, du, dv) = (
+            rng.random_range(0.0..300.0),
+            rng.random_range(0.0..200.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        for i in 0..clutter {
+            pts.push(if rng.random() {
+                [(u0 + du * i as f64).round(), (v0 + dv * i as f64).round()]
+            } else {
+                [
+                    rng.random_range(0.0..300.0f64).round(),
+                    rng.random_range(0.0..200.0f64).round(),
+                ]
+            });
+        }
+        pts
+    }
+
+    //= spec/detector.md#voting
+    //= type=test
+    //# The same image, configuration and seed MUST give the same detection bit for bit.
+    #[test]
+    fn vote_gives_the_reference_vote() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let mut some = 0;
+        for case in 0..3000 {
+            let pts = random_contour(&mut rng);
+            let eps = [0.5, 1.0, 2.0][case % 3];
+            let m = [1, 20, 200][case % 5 % 3];
+            let seed = rng.random();
+            let want = reference::vote(&pts, eps, m, seed);
+            let got = vote(&pts, eps, m, seed);
+            assert_eq!(
+                got,
+                want,
+                "case {case}: {} points, eps {eps}, M {m}",
+                pts.len()
+            );
+            some += usize::from(got.is_some());
+        }
+        assert!(some > 2500, "{some}");
     }
 
     #[test]
