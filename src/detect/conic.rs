@@ -435,6 +435,12 @@ pub struct CentredConic {
 //# parabola, an imaginary ellipse or an ellipse more than 20 times larger than the spread of the
 //# points.
 pub fn fit_ellipse_conic6(points: &[[f64; 2]; 6]) -> Option<CentredConic> {
+    fit_ellipse_conic6_inline(points)
+}
+
+/// [`fit_ellipse_conic6`], inlined (for callers compiled again for AVX2).
+#[inline(always)]
+pub(crate) fn fit_ellipse_conic6_inline(points: &[[f64; 2]; 6]) -> Option<CentredConic> {
     if !points.iter().all(|p| p[0].is_finite() && p[1].is_finite()) {
         return None;
     }

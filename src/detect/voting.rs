@@ -19,7 +19,7 @@
 //! `f / |grad f|` does not depend on the conic's scale, so the test needs neither the axes
 //! nor the angle. Only the winner is converted to an [`Ellipse`].
 
-use super::conic::{fit_ellipse_conic6, fit_ellipse_direct, CentredConic};
+use super::conic::{fit_ellipse_conic6_inline, fit_ellipse_direct, CentredConic};
 use super::ellipse::Ellipse;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -86,6 +86,7 @@ pub fn count_votes(e: &Ellipse, points: &[[f64; 2]], eps_d: f64) -> usize {
 /// The votes for the candidate `k` when there is no best yet (`to_beat = None`) or when
 /// they are more than the best's `to_beat`, else `None`; the count stops as soon as the
 /// remaining points cannot lift it above `to_beat`.
+#[inline(always)]
 fn count_votes_beating(
     k: &CentredConic,
     points: &[[f64; 2]],
@@ -112,13 +113,16 @@ fn count_votes_beating(
     Some(n - misses)
 }
 
-/// Runs the vote over `m` candidates; `None` when no six-point draw gave an ellipse
-/// (fewer than six points, or all draws degenerate).
-pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote> {
+/// The candidate loop of [`vote`]: the best candidate, its votes and the number of
+/// candidates scored.
+#[inline(always)]
+fn candidates_loop(
+    points: &[[f64; 2]],
+    eps_d: f64,
+    m: usize,
+    seed: u64,
+) -> Option<(CentredConic, usize, usize)> {
     let n = points.len();
-    if n < 6 || m == 0 {
-        return None;
-    }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut best: Option<(CentredConic, usize)> = None;
     let mut candidates = 0;
@@ -143,7 +147,7 @@ pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote
             points[idx[5]],
         ];
         // Exactly the draws for which `fit_ellipse_direct` gives an ellipse.
-        let Some(conic) = fit_ellipse_conic6(&six) else {
+        let Some(conic) = fit_ellipse_conic6_inline(&six) else {
             continue;
         };
         candidates += 1;
@@ -154,7 +158,23 @@ pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote
             best = Some((conic, votes));
         }
     }
-    let (conic, _) = best?;
+    best.map(|(c, v)| (c, v, candidates))
+}
+
+/// Runs the vote over `m` candidates; `None` when no six-point draw gave an ellipse
+/// (fewer than six points, or all draws degenerate).
+pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote> {
+    let n = points.len();
+    if n < 6 || m == 0 {
+        return None;
+    }
+    // The candidate loop (fits and scores) compiled for AVX2 as well: the same operations,
+    // so the same result bit for bit.
+    let best = super::avx2::with_avx2(
+        #[inline(always)]
+        || candidates_loop(points, eps_d, m, seed),
+    );
+    let (conic, _, candidates) = best?;
     // The winner's ellipse is the one `fit_ellipse_direct` gives for its six points; its
     // votes are recounted by the ellipse's own test, as for the refit below.
     let e = Ellipse::from_conic(&conic.conic)?;
@@ -417,6 +437,10 @@ mod tests {
                 "case {case}: {} points, eps {eps}, M {m}",
                 pts.len()
             );
+            // The copy compiled for the x86-64 baseline agrees with the AVX2 copy `vote` ran.
+            let plain = candidates_loop(&pts, eps, m, seed);
+            let avx2 = super::super::avx2::with_avx2(|| candidates_loop(&pts, eps, m, seed));
+            assert_eq!(plain, avx2, "case {case}");
             some += usize::from(got.is_some());
         }
         assert!(some > 2500, "{some}");
