@@ -286,6 +286,105 @@ mod tests {
         assert_eq!(c, imageproc_reference(&b));
     }
 
+    /// Rows of runs of random lengths, each row a copy of the one above with some runs
+    /// changed: large regions with long uniform runs, holes and labelled pixels, on every
+    /// width from 1 to 70 (rows that are and are not whole multiples of the scan's runs).
+    #[test]
+    fn same_borders_as_imageproc_on_runs_of_every_width() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for w in 1..=70 {
+            for h in [1, 2, 3, 7, 25] {
+                let max_run = [1, 3, 12, 40][(w + h) % 4];
+                let mut data = vec![0u8; w * h];
+                for v in 0..h {
+                    let copy = v > 0 && rng.random_bool(0.7);
+                    let mut u = 0;
+                    let mut value = if rng.random_bool(0.5) { 255 } else { 0 };
+                    while u < w {
+                        let n = rng.random_range(1..=max_run).min(w - u);
+                        for k in u..u + n {
+                            data[v * w + k] = if copy && !rng.random_bool(0.05) {
+                                data[(v - 1) * w + k]
+                            } else {
+                                value
+                            };
+                        }
+                        value = 255 - value;
+                        u += n;
+                    }
+                }
+                let b = ByteImage {
+                    width: w,
+                    height: h,
+                    data,
+                };
+                assert_eq!(find_contours(&b), imageproc_reference(&b), "{w}x{h}");
+            }
+        }
+    }
+
+    /// Concentric rings `ring` pixels wide: each border's parent is found from a border met
+    /// many pixels earlier on the row.
+    fn nested_rings(w: usize, h: usize, ring: f64) -> ByteImage {
+        let (cu, cv) = (w as f64 / 2.0, h as f64 / 2.0);
+        let data = (0..w * h)
+            .map(|i| {
+                let r = ((i % w) as f64 - cu).hypot((i / w) as f64 - cv);
+                if (r / ring) as usize % 2 == 0 {
+                    255
+                } else {
+                    0
+                }
+            })
+            .collect();
+        ByteImage {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
+    #[test]
+    fn same_borders_as_imageproc_on_wide_nested_rings() {
+        for (w, h, ring) in [(200, 150, 20.0), (333, 97, 7.5), (129, 129, 25.0)] {
+            let b = nested_rings(w, h, ring);
+            let c = find_contours(&b);
+            assert!(c.len() >= 3, "{w}x{h}");
+            assert!(c.iter().any(|c| c.parent.is_some_and(|p| p > 0)));
+            assert_eq!(c, imageproc_reference(&b), "{w}x{h}");
+        }
+    }
+
+    /// `n` isolated foreground pixels (each its own border) on every other pixel of every
+    /// other row.
+    fn isolated_pixels(n: usize) -> ByteImage {
+        let w = 400;
+        let per_row = w / 2;
+        let h = 2 * n.div_ceil(per_row);
+        let mut data = vec![0u8; w * h];
+        for k in 0..n {
+            data[(2 * (k / per_row)) * w + 2 * (k % per_row)] = 255;
+        }
+        ByteImage {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
+    #[test]
+    fn more_borders_than_fit_in_i16() {
+        // NBD starts at 1 and grows by one per border: 32766 borders is the most that i16
+        // labels can number.
+        for n in [32766, 32767, 40000] {
+            let b = isolated_pixels(n);
+            let c = find_contours(&b);
+            assert_eq!(c.len(), n);
+            assert_eq!(c, imageproc_reference(&b), "{n} borders");
+        }
+    }
+
     #[test]
     fn empty_images_have_no_borders() {
         for (width, height) in [(0, 0), (0, 3), (4, 0)] {
