@@ -13,6 +13,13 @@
 //! the eight neighbour offsets, and gives the same borders in the same order with the same
 //! parents as imageproc on the padded image (test
 //! `same_borders_as_imageproc_on_random_images`).
+//!
+//! Speed (a saliency map is mostly long runs of background and of region interior, where
+//! the raster scan does nothing): labels are `i16` (again with `i32` if an image has more
+//! than 32766 borders), rows without foreground are neither converted nor scanned, runs of
+//! 32 or 4 pixels that can neither start a border nor change LNBD are skipped with a few
+//! vector compares, and the follower keeps the direction index and the pixel coordinates
+//! as it moves instead of recovering them from linear indices.
 
 use super::saliency::ByteImage;
 
@@ -65,49 +72,116 @@ impl Contour {
 //# Contours MUST be found by Suzuki-Abe border following on the binary image surrounded by
 //# background, so that regions touching the image edge keep their borders.
 pub fn find_contours(binary: &ByteImage) -> Vec<Contour> {
+    // Labels as i16 (half the memory to fill and scan) unless the image has more borders
+    // than i16 can number; then again with i32.
+    follow_borders::<i16>(binary)
+        .or_else(|| follow_borders::<i32>(binary))
+        .expect("fewer than 2^31 borders")
+}
+
+/// The integer type of Suzuki & Abe's labels f(i, j).
+trait Label: Copy + Eq + From<bool> + Into<i32> + TryFrom<i32> {
+    const ZERO: Self;
+    const ONE: Self;
+}
+
+impl Label for i16 {
+    const ZERO: Self = 0;
+    const ONE: Self = 1;
+}
+
+impl Label for i32 {
+    const ZERO: Self = 0;
+    const ONE: Self = 1;
+}
+
+/// Pixels the raster scan skips at once where nothing happens (a long run, then a short one).
+const LONG: usize = 32;
+const SHORT: usize = 4;
+
+/// True when none of the `N` pixels from `i` on starts a border or changes LNBD in steps
+/// (1)-(4): all background, or all unlabelled foreground between two foreground pixels.
+/// Whole-run folds (no early exit) so that it compiles to a few vector compares.
+#[inline(always)]
+fn quiet<T: Label, const N: usize>(f: &[T], i: usize) -> bool {
+    let Some(run) = f[i..].first_chunk::<N>() else {
+        return false;
+    };
+    let all_zero = run.iter().fold(true, |a, &v| a & (v == T::ZERO));
+    let all_one = run.iter().fold(true, |a, &v| a & (v == T::ONE));
+    all_zero || (all_one && f[i - 1] != T::ZERO && f[i + N] != T::ZERO)
+}
+
+/// Suzuki & Abe's Algorithm 1 with labels of type `T`; `None` when NBD outgrows `T`.
+fn follow_borders<T: Label>(binary: &ByteImage) -> Option<Vec<Contour>> {
     let (w, h) = (binary.width, binary.height);
     let pw = w + 2;
-    // Suzuki & Abe's f(i, j): 0 background, 1 foreground, +-NBD once on a border.
-    let mut f = vec![0i32; pw * (h + 2)];
-    for (out, row) in f
-        .chunks_exact_mut(pw)
-        .skip(1)
-        .zip(binary.data.chunks_exact(w.max(1)))
-    {
-        for (o, &x) in out[1..=w].iter_mut().zip(row) {
-            *o = i32::from(x != 0);
+    // Suzuki & Abe's f(i, j): 0 background, 1 foreground, +-NBD once on a border; the image
+    // in a one-pixel background frame.
+    let mut f: Vec<T> = Vec::with_capacity(pw * (h + 2));
+    f.resize(pw, T::ZERO);
+    // Rows without foreground: nothing to label or scan there.
+    let mut has_foreground = vec![false; h + 2];
+    if w > 0 {
+        for (row, any) in binary.data.chunks_exact(w).zip(&mut has_foreground[1..=h]) {
+            let end = f.len() + pw;
+            *any = row.iter().fold(0, |a, &x| a | x) != 0;
+            if *any {
+                f.push(T::ZERO);
+                f.extend(row.iter().map(|&x| T::from(x != 0)));
+            }
+            f.resize(end, T::ZERO);
         }
     }
+    f.resize(pw * (h + 2), T::ZERO);
     let s = pw as isize;
-    // Neighbour offsets clockwise on the screen (v down), starting west; EAST is index 4.
+    // Neighbour offsets clockwise on the screen (v down), starting west, and the same steps
+    // in pixel coordinates; the opposite of direction k is (k + 4) % 8.
     let dirs: [isize; 8] = [-1, -s - 1, -s, -s + 1, 1, s + 1, s, s - 1];
+    const DU: [i32; 8] = [-1, -1, 0, 1, 1, 1, 0, -1];
+    const DV: [i32; 8] = [0, -1, -1, -1, 0, 1, 1, 1];
+    const WEST: usize = 0;
     const EAST: usize = 4;
-    let dir_index = |d: isize| dirs.iter().position(|&x| x == d).unwrap_or(0);
     let step = |i: usize, k: usize| i.wrapping_add_signed(dirs[k]);
-    let coords = |i: usize| [(i % pw) as i32 - 1, (i / pw) as i32 - 1];
     let mut contours: Vec<Contour> = Vec::new();
+    let mut points: Vec<[i32; 2]> = Vec::new();
     let mut nbd = 1i32;
-    for y in 1..=h {
+    for y in (1..=h).filter(|&y| has_foreground[y]) {
         let mut lnbd = 1i32;
-        for x in 1..=w {
+        let mut x = 1;
+        while x <= w {
             let i = y * pw + x;
-            let fij = f[i];
-            if fij == 0 {
+            // Pixels where steps (1)-(4) do nothing are skipped, LONG or SHORT at a time;
+            // LNBD changes only at a border start or a labelled pixel, never in them.
+            if x + LONG <= w + 1 && quiet::<T, LONG>(&f, i) {
+                x += LONG;
                 continue;
             }
-            // (1) Start of an outer border, of a hole border, or neither.
-            let start = if fij == 1 && f[i - 1] == 0 {
-                Some((i - 1, true))
-            } else if fij >= 1 && f[i + 1] == 0 {
-                if fij > 1 {
-                    lnbd = fij;
+            if x + SHORT <= w + 1 && quiet::<T, SHORT>(&f, i) {
+                x += SHORT;
+                continue;
+            }
+            x += 1;
+            let fij = f[i];
+            if fij == T::ZERO {
+                continue;
+            }
+            // (1) Start of an outer border, of a hole border, or neither; the direction of
+            // the adjacent background pixel.
+            let start = if fij == T::ONE && f[i - 1] == T::ZERO {
+                Some((WEST, true))
+            } else if fij.into() >= 1 && f[i + 1] == T::ZERO {
+                if fij.into() > 1 {
+                    lnbd = fij.into();
                 }
-                Some((i + 1, false))
+                Some((EAST, false))
             } else {
                 None
             };
-            if let Some((adjacent, outer)) = start {
-                nbd += 1;
+            if let Some((d0, outer)) = start {
+                nbd = nbd.checked_add(1)?;
+                let label = T::try_from(nbd).ok()?;
+                let negative = T::try_from(-nbd).ok()?;
                 // (2) The parent from the type of the last border met on this row.
                 let parent = if lnbd > 1 {
                     let k = (lnbd - 2) as usize;
@@ -119,60 +193,65 @@ pub fn find_contours(binary: &ByteImage) -> Vec<Contour> {
                 } else {
                     None
                 };
-                let mut points = Vec::new();
+                points.clear();
+                let mut uv = [(i - y * pw) as i32 - 1, y as i32 - 1];
                 // (3.1) Clockwise from the adjacent background pixel, the first non-zero.
-                let d0 = dir_index(adjacent as isize - i as isize);
-                let first = (0..8).map(|k| (d0 + k) % 8).find(|&k| f[step(i, k)] != 0);
+                let first = (0..8)
+                    .map(|k| (d0 + k) % 8)
+                    .find(|&k| f[step(i, k)] != T::ZERO);
                 match first {
                     None => {
                         // An isolated pixel.
-                        points.push(coords(i));
-                        f[i] = -nbd;
+                        points.push(uv);
+                        f[i] = negative;
                     }
                     Some(k1) => {
+                        // (3.2) i2 = i1 and i3 = i, kept as i3 and the direction of i2.
                         let i1 = step(i, k1);
-                        let (mut i2, mut i3) = (i1, i);
+                        let (mut i3, mut k2) = (i, k1);
                         loop {
-                            points.push(coords(i3));
+                            points.push(uv);
                             // (3.3) Counter-clockwise from the neighbour after i2.
-                            let mut k = dir_index(i2 as isize - i3 as isize);
+                            let mut k = k2;
                             let mut east_is_background = false;
                             let i4 = loop {
                                 k = (k + 7) % 8;
                                 let j = step(i3, k);
-                                if f[j] != 0 {
+                                if f[j] != T::ZERO {
                                     break j;
                                 }
                                 east_is_background |= k == EAST;
                             };
                             // (3.4) Mark the border pixel.
                             if east_is_background {
-                                f[i3] = -nbd;
-                            } else if f[i3] == 1 {
-                                f[i3] = nbd;
+                                f[i3] = negative;
+                            } else if f[i3] == T::ONE {
+                                f[i3] = label;
                             }
                             // (3.5) Back at the start: done.
                             if i4 == i && i3 == i1 {
                                 break;
                             }
-                            i2 = i3;
+                            // i2 = i3, i3 = i4: i2 now lies opposite to where i4 was.
                             i3 = i4;
+                            k2 = (k + 4) % 8;
+                            uv = [uv[0] + DU[k], uv[1] + DV[k]];
                         }
                     }
                 }
                 contours.push(Contour {
-                    points,
+                    points: points.clone(),
                     outer,
                     parent,
                 });
             }
             // (4) The last border met on this row.
-            if f[i] != 1 {
-                lnbd = f[i].abs();
+            if f[i] != T::ONE {
+                lnbd = f[i].into().abs();
             }
         }
     }
-    contours
+    Some(contours)
 }
 
 #[cfg(test)]
@@ -381,6 +460,8 @@ mod tests {
             let b = isolated_pixels(n);
             let c = find_contours(&b);
             assert_eq!(c.len(), n);
+            // Up to 32766 borders the i16 labels do, beyond the i32 ones.
+            assert_eq!(follow_borders::<i16>(&b).is_some(), n <= 32766);
             assert_eq!(c, imageproc_reference(&b), "{n} borders");
         }
     }
