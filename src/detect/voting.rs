@@ -14,8 +14,9 @@
 //! refit (direct least squares) to its own voters, which removes the six-point noise before
 //! the snake starts.
 //!
-//! The candidates are scored on their conics ([`fit_ellipse_conic6`]: the same fit and the
-//! same validity checks, without the conversion to centre form): the Sampson distance
+//! The candidates are scored on their conics
+//! ([`fit_ellipse_conic6`](super::conic::fit_ellipse_conic6): the same fit and the same
+//! validity checks, without the conversion to centre form): the Sampson distance
 //! `f / |grad f|` does not depend on the conic's scale, so the test needs neither the axes
 //! nor the angle. Only the winner is converted to an [`Ellipse`].
 
