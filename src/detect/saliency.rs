@@ -316,12 +316,10 @@ fn median(values: &[f32]) -> f32 {
     const BINS: usize = 4096;
     let k = (BINS as f32 - 1.0) / (hi - lo);
     // Bin `i` holds the values with `(x - lo) k` nearest to `i` (bins centred on the
-    // integers), rounded by the float-addition trick in a loop that vectorises; Rust's
-    // saturating float-to-integer cast is compiled element by element.
-    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
+    // integers), rounded by [`round_small`] in a loop that vectorises.
     let bins: Vec<u32> = values
         .iter()
-        .map(|&x| (((x - lo) * k).clamp(0.0, BINS as f32 - 1.0) + MAGIC).to_bits() & 0xFFF)
+        .map(|&x| round_small(((x - lo) * k).clamp(0.0, BINS as f32 - 1.0)))
         .collect();
     // Four interleaved histograms, so that runs of equal values (a flat surface) do not
     // serialise on one counter; summed afterwards.
@@ -378,15 +376,21 @@ fn reference_level_impl(img: &FloatImage) -> f32 {
     median(&lattice)
 }
 
-/// `y` in `0 ..= 255` (to rounding) rounded to the nearest integer, ties to even, by the
-/// float-addition trick: adding `1.5 * 2^23` leaves the integer part in the low mantissa
-/// bits. Plain arithmetic, so the map's loop vectorises; Rust's saturating `as u8` is
-/// compiled element by element and was more than half of the map's time.
+/// `y` in `0 .. 2^22` rounded to the nearest integer, ties to even, by the float-addition
+/// trick: adding `1.5 * 2^23` leaves the integer part in the low 22 mantissa bits. Plain
+/// arithmetic, so loops over it vectorise; Rust's saturating float-to-integer casts are
+/// compiled element by element (they were more than half of the map's time, and most of
+/// the reference level's).
+#[inline(always)]
+fn round_small(y: f32) -> u32 {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
+    (y + MAGIC).to_bits() & 0x3F_FFFF
+}
+
+/// `y` rounded to a level `0 ..= 255` (clamped first), ties to even ([`round_small`]).
 #[inline(always)]
 fn round_to_level(y: f32) -> u8 {
-    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
-    let y = y.clamp(0.0, 255.0);
-    ((y + MAGIC).to_bits() & 0xFF) as u8
+    round_small(y.clamp(0.0, 255.0)) as u8
 }
 
 /// The frequency-tuned saliency map of a (downsampled) image, normalised to 0..=255
@@ -558,6 +562,11 @@ mod tests {
         assert_eq!(round_to_level(255.0001), 255);
         assert_eq!(round_to_level(-0.0), 0);
         assert_eq!(round_to_level(f32::NAN), 0);
+        // The median's bins: the whole range 0 ..= 4095.
+        for i in 0..=40950 {
+            let y = i as f32 * 0.1;
+            assert_eq!(round_small(y), y.round_ties_even() as u32, "{y}");
+        }
     }
 
     #[test]
