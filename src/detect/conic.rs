@@ -23,7 +23,7 @@
 //! absurd relative to the spread of the points (a near-parabola from a short arc), is an
 //! error, never a silently wrong fit.
 
-use super::ellipse::{Conic, Ellipse};
+use super::ellipse::{Conic, ConicAxes, Ellipse};
 use super::sym3;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
@@ -132,43 +132,12 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
     // Scatter matrices S1 = D1^T D1, S2 = D1^T D2, S3 = D2^T D2 with D1 rows
     // [x^2, xy, y^2] and D2 rows [x, y, 1]: their entries are the 14 moments
     // sum x^i y^j (1 <= i + j <= 4) and n.
-    let mut mom = [0.0f64; 14];
-    for p in points {
-        let x = (p[0] - mu) * s;
-        let y = (p[1] - mv) * s;
-        let (xx, xy, yy) = (x * x, x * y, y * y);
-        let terms = [
-            xx * xx,
-            xx * xy,
-            xx * yy,
-            xy * yy,
-            yy * yy, // degree 4
-            xx * x,
-            xx * y,
-            x * yy,
-            y * yy, // degree 3
-            xx,
-            xy,
-            yy, // degree 2
-            x,
-            y, // degree 1
-        ];
-        for (m, t) in mom.iter_mut().zip(terms) {
-            *m += t;
-        }
-    }
+    let mom = moments(points, mu, mv, s);
     let [x4, x3y, x2y2, xy3, y4, x3, x2y, xy2, y3, x2, xy, y2, x1, y1] = mom;
     let s1 = Matrix3::new(x4, x3y, x2y2, x3y, x2y2, xy3, x2y2, xy3, y4);
     let s2 = Matrix3::new(x3, x2y, x2, x2y, xy2, xy, xy2, y3, y2);
     let s3 = Matrix3::new(x2, xy, x1, xy, y2, y1, x1, y1, n);
-    // S3 is the scatter of [x, y, 1]: singular exactly when the points are collinear.
-    // With the points centred, S3 = [[Sxx, Sxy, 0], [Sxy, Syy, 0], [0, 0, n]] up to
-    // rounding: its eigenvalues are n and those of the 2x2 scatter (closed form).
-    let (sxx, sxy, syy) = (s3[(0, 0)], s3[(0, 1)], s3[(1, 1)]);
-    let root = ((sxx - syy).powi(2) + 4.0 * sxy * sxy).sqrt();
-    let (l_hi, l_lo) = (0.5 * (sxx + syy + root), 0.5 * (sxx + syy - root));
-    let (s3_min, s3_max) = (l_lo.min(n), l_hi.max(n));
-    if !(s3_min > 1e-10 * s3_max) {
+    if !s3_is_regular(x2, xy, y2, n) {
         return Err(ConicError::Degenerate);
     }
     let s3_inv = s3.try_inverse().ok_or(ConicError::Degenerate)?;
@@ -225,9 +194,61 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
         a1
     };
     let a2 = t * a1;
-    // Coefficients in normalised coordinates x = s (u - mu), y = s (v - mv).
-    let (qa, qb, qc, qd, qe, qf) = (a1[0], a1[1], a1[2], a2[0], a2[1], a2[2]);
-    // Back to image coordinates.
+    to_image([a1[0], a1[1], a1[2]], [a2[0], a2[1], a2[2]], s, mu, mv).ok_or(ConicError::Degenerate)
+}
+
+/// The 14 moments `sum x^i y^j` (`1 <= i + j <= 4`) of the normalised points
+/// `x = s (u - mu)`, `y = s (v - mv)`, in the order
+/// `x^4, x^3 y, x^2 y^2, x y^3, y^4, x^3, x^2 y, x y^2, y^3, x^2, x y, y^2, x, y`.
+#[inline(always)]
+fn moments(points: &[[f64; 2]], mu: f64, mv: f64, s: f64) -> [f64; 14] {
+    let mut mom = [0.0f64; 14];
+    for p in points {
+        let x = (p[0] - mu) * s;
+        let y = (p[1] - mv) * s;
+        let (xx, xy, yy) = (x * x, x * y, y * y);
+        let terms = [
+            xx * xx,
+            xx * xy,
+            xx * yy,
+            xy * yy,
+            yy * yy, // degree 4
+            xx * x,
+            xx * y,
+            x * yy,
+            y * yy, // degree 3
+            xx,
+            xy,
+            yy, // degree 2
+            x,
+            y, // degree 1
+        ];
+        for (m, t) in mom.iter_mut().zip(terms) {
+            *m += t;
+        }
+    }
+    mom
+}
+
+/// Is `S3 = [[Sxx, Sxy, Sx], [Sxy, Syy, Sy], [Sx, Sy, n]]` of centred points regular (its
+/// eigenvalue ratio above 1e-10)? S3 is the scatter of `[x, y, 1]`, singular exactly when
+/// the points are collinear. With the points centred, S3 is `[[Sxx, Sxy, 0], [Sxy, Syy, 0],
+/// [0, 0, n]]` up to rounding: its eigenvalues are n and those of the 2x2 scatter (closed
+/// form).
+#[inline(always)]
+fn s3_is_regular(sxx: f64, sxy: f64, syy: f64, n: f64) -> bool {
+    let root = ((sxx - syy).powi(2) + 4.0 * sxy * sxy).sqrt();
+    let (l_hi, l_lo) = (0.5 * (sxx + syy + root), 0.5 * (sxx + syy - root));
+    let (s3_min, s3_max) = (l_lo.min(n), l_hi.max(n));
+    s3_min > 1e-10 * s3_max
+}
+
+/// The conic in image coordinates from its coefficients `a1 = (A, B, C)`, `a2 = (D, E, F)`
+/// in normalised coordinates `x = s (u - mu)`, `y = s (v - mv)`; `None` when one is not
+/// finite.
+#[inline(always)]
+fn to_image(a1: [f64; 3], a2: [f64; 3], s: f64, mu: f64, mv: f64) -> Option<Conic> {
+    let ([qa, qb, qc], [qd, qe, qf]) = (a1, a2);
     let (s2_, mu2, mv2) = (s * s, mu, mv);
     let a = qa * s2_;
     let b = qb * s2_;
@@ -239,10 +260,7 @@ pub fn fit_conic_direct(points: &[[f64; 2]]) -> Result<Conic, ConicError> {
         - qe * s * mv2
         + qf;
     let conic = [a, b, c, d, e, f];
-    if !conic.iter().all(|x| x.is_finite()) {
-        return Err(ConicError::Degenerate);
-    }
-    Ok(conic)
+    conic.iter().all(|x| x.is_finite()).then_some(conic)
 }
 
 /// A 3x3 matrix as rows, for [`fit_ellipse_conic6`].
@@ -457,40 +475,12 @@ pub(crate) fn fit_ellipse_conic6_inline(points: &[[f64; 2]; 6]) -> Option<Centre
         return None;
     }
     let s = std::f64::consts::SQRT_2 / mean_dist;
-    let mut mom = [0.0f64; 14];
-    for p in points {
-        let x = (p[0] - mu) * s;
-        let y = (p[1] - mv) * s;
-        let (xx, xy, yy) = (x * x, x * y, y * y);
-        let terms = [
-            xx * xx,
-            xx * xy,
-            xx * yy,
-            xy * yy,
-            yy * yy,
-            xx * x,
-            xx * y,
-            x * yy,
-            y * yy,
-            xx,
-            xy,
-            yy,
-            x,
-            y,
-        ];
-        for (m, t) in mom.iter_mut().zip(terms) {
-            *m += t;
-        }
-    }
+    let mom = moments(points, mu, mv, s);
     let [x4, x3y, x2y2, xy3, y4, x3, x2y, xy2, y3, x2, xy, y2, x1, y1] = mom;
     let s1 = [[x4, x3y, x2y2], [x3y, x2y2, xy3], [x2y2, xy3, y4]];
     let s2 = [[x3, x2y, x2], [x2y, xy2, xy], [xy2, y3, y2]];
     let s3 = [[x2, xy, x1], [xy, y2, y1], [x1, y1, n]];
-    let (sxx, sxy, syy) = (x2, xy, y2);
-    let root = ((sxx - syy).powi(2) + 4.0 * sxy * sxy).sqrt();
-    let (l_hi, l_lo) = (0.5 * (sxx + syy + root), 0.5 * (sxx + syy - root));
-    let (s3_min, s3_max) = (l_lo.min(n), l_hi.max(n));
-    if !(s3_min > 1e-10 * s3_max) {
+    if !s3_is_regular(x2, xy, y2, n) {
         return None;
     }
     let s3_inv = inverse3(&s3)?;
@@ -527,72 +517,26 @@ pub(crate) fn fit_ellipse_conic6_inline(points: &[[f64; 2]; 6]) -> Option<Centre
         return None;
     }
     let a2 = mul3v(&t, &a1);
-    let (qa, qb, qc, qd, qe, qf) = (a1[0], a1[1], a1[2], a2[0], a2[1], a2[2]);
-    let (s2_, mu2, mv2) = (s * s, mu, mv);
-    let a = qa * s2_;
-    let b = qb * s2_;
-    let c = qc * s2_;
-    let d = qd * s - 2.0 * a * mu2 - b * mv2;
-    let e = qe * s - b * mu2 - 2.0 * c * mv2;
-    let f = qa * s2_ * mu2 * mu2 + qb * s2_ * mu2 * mv2 + qc * s2_ * mv2 * mv2
-        - qd * s * mu2
-        - qe * s * mv2
-        + qf;
-    let conic = [a, b, c, d, e, f];
-    if !conic.iter().all(|x| x.is_finite()) {
-        return None;
-    }
+    let conic = to_image(a1, a2, s, mu, mv)?;
     centred(conic, &dist)
 }
 
-/// The checks of [`Ellipse::from_conic`] (same operations; the angle is always finite and
-/// not computed) and the spread test of [`fit_ellipse_direct`], with the centroid and the
-/// distances from the centroid that the fit computed (the same expressions as in
-/// [`spread`]).
+/// The checks of [`Ellipse::from_conic`] ([`ConicAxes::of`]; the angle is not computed) and
+/// the spread test of [`fit_ellipse_direct`], with the distances from the centroid that the
+/// fit computed (the same expressions as in [`spread`]).
 #[inline(always)]
 fn centred(conic: Conic, dist: &[f64; 6]) -> Option<CentredConic> {
-    let [a, b, c, d, e, f] = conic;
-    if !conic.iter().all(|x| x.is_finite()) {
-        return None;
-    }
-    let disc = 4.0 * a * c - b * b;
-    let scale = a.abs().max(b.abs()).max(c.abs());
-    if scale == 0.0 || disc <= 1e-12 * scale * scale {
-        return None;
-    }
-    let u0 = (b * e - 2.0 * c * d) / disc;
-    let v0 = (b * d - 2.0 * a * e) / disc;
-    let f0 = a * u0 * u0 + b * u0 * v0 + c * v0 * v0 + d * u0 + e * v0 + f;
-    let mean = 0.5 * (a + c);
-    let rad = (0.25 * (a - c).powi(2) + 0.25 * b * b).sqrt();
-    let (l1, l2) = (mean - rad, mean + rad);
-    let s1 = -f0 / l1;
-    let s2 = -f0 / l2;
-    if !(s1 > 0.0 && s2 > 0.0) {
-        return None;
-    }
-    let (amaj, amin) = if l1.abs() <= l2.abs() {
-        (s1.sqrt(), s2.sqrt())
-    } else {
-        (s2.sqrt(), s1.sqrt())
-    };
-    // Ellipse::new's checks; its semi-major axis is the larger of the two.
-    if !(u0.is_finite() && v0.is_finite() && amaj.is_finite() && amin.is_finite())
-        || amaj <= 0.0
-        || amin <= 0.0
-    {
-        return None;
-    }
-    let semi_major = if amaj >= amin { amaj } else { amin };
+    let axes = ConicAxes::of(&conic)?;
+    let semi_major = axes.major.max(axes.minor);
     let spread = dist.iter().copied().fold(0.0, f64::max);
     if !(semi_major <= MAX_AXIS_OVER_SPREAD * spread) {
         return None;
     }
     Some(CentredConic {
         conic,
-        cu: u0,
-        cv: v0,
-        f0,
+        cu: axes.cu,
+        cv: axes.cv,
+        f0: axes.f0,
     })
 }
 

@@ -209,6 +209,76 @@ impl Ellipse {
 
     /// The ellipse of a conic, or `None` when the conic is not a real, non-degenerate ellipse.
     pub fn from_conic(k: &Conic) -> Option<Self> {
+        let ConicAxes {
+            cu,
+            cv,
+            l_major,
+            major,
+            minor,
+            ..
+        } = ConicAxes::of(k)?;
+        let [a, b, c, ..] = *k;
+        // Eigenvector of [[a, b/2],[b/2, c]] for l_major: (b/2, l_major - a) or
+        // (l_major - c, b/2).
+        let (ex, ey) = if (l_major - a).abs() + b.abs() > (l_major - c).abs() + b.abs() {
+            (0.5 * b, l_major - a)
+        } else {
+            (l_major - c, 0.5 * b)
+        };
+        let angle = if ex == 0.0 && ey == 0.0 {
+            0.0
+        } else {
+            ey.atan2(ex)
+        };
+        Ellipse::new(cu, cv, major, minor, angle)
+    }
+
+    /// This ellipse with its centre and semi-axes mapped by `x -> x * scale + offset`
+    /// (the same scale on both axes).
+    pub fn scaled(&self, scale: f64, offset: [f64; 2]) -> Self {
+        Self {
+            cu: self.cu * scale + offset[0],
+            cv: self.cv * scale + offset[1],
+            a: self.a * scale,
+            b: self.b * scale,
+            angle: self.angle,
+        }
+    }
+
+    /// This ellipse translated by (du, dv).
+    pub fn translated(&self, du: f64, dv: f64) -> Self {
+        Self {
+            cu: self.cu + du,
+            cv: self.cv + dv,
+            ..*self
+        }
+    }
+}
+
+/// The centre and semi-axes of a conic that is a real, non-degenerate ellipse: the part of
+/// [`Ellipse::from_conic`] that needs no angle (the voting checks its candidates with it
+/// and never converts them).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub(crate) struct ConicAxes {
+    /// Centre column coordinate u (px).
+    pub cu: f64,
+    /// Centre row coordinate v (px).
+    pub cv: f64,
+    /// The conic's value at the centre.
+    pub f0: f64,
+    /// The eigenvalue of `[[A, B/2], [B/2, C]]` of the major axis (smaller magnitude).
+    pub l_major: f64,
+    /// The semi-axis along the eigenvector of `l_major` (px).
+    pub major: f64,
+    /// The other semi-axis (px).
+    pub minor: f64,
+}
+
+impl ConicAxes {
+    /// The centre and semi-axes, or `None` when the conic is not a real, non-degenerate
+    /// ellipse (or a value is not finite or not positive, as [`Ellipse::new`] requires).
+    #[inline(always)]
+    pub(crate) fn of(k: &Conic) -> Option<Self> {
         let [a, b, c, d, e, f] = *k;
         if !k.iter().all(|x| x.is_finite()) {
             return None;
@@ -232,44 +302,20 @@ impl Ellipse {
             return None; // imaginary ellipse or a point
         }
         // Major axis: eigenvector of the eigenvalue of smaller magnitude.
-        let (lmaj, amaj, amin) = if l1.abs() <= l2.abs() {
+        let (l_major, major, minor) = if l1.abs() <= l2.abs() {
             (l1, s1.sqrt(), s2.sqrt())
         } else {
             (l2, s2.sqrt(), s1.sqrt())
         };
-        // Eigenvector of [[a, b/2],[b/2, c]] for lmaj: (b/2, lmaj - a) or (lmaj - c, b/2).
-        let (ex, ey) = if (lmaj - a).abs() + b.abs() > (lmaj - c).abs() + b.abs() {
-            (0.5 * b, lmaj - a)
-        } else {
-            (lmaj - c, 0.5 * b)
-        };
-        let angle = if ex == 0.0 && ey == 0.0 {
-            0.0
-        } else {
-            ey.atan2(ex)
-        };
-        Ellipse::new(u0, v0, amaj, amin, angle)
-    }
-
-    /// This ellipse with its centre and semi-axes mapped by `x -> x * scale + offset`
-    /// (the same scale on both axes).
-    pub fn scaled(&self, scale: f64, offset: [f64; 2]) -> Self {
-        Self {
-            cu: self.cu * scale + offset[0],
-            cv: self.cv * scale + offset[1],
-            a: self.a * scale,
-            b: self.b * scale,
-            angle: self.angle,
-        }
-    }
-
-    /// This ellipse translated by (du, dv).
-    pub fn translated(&self, du: f64, dv: f64) -> Self {
-        Self {
-            cu: self.cu + du,
-            cv: self.cv + dv,
-            ..*self
-        }
+        let finite = u0.is_finite() && v0.is_finite() && major.is_finite() && minor.is_finite();
+        (finite && major > 0.0 && minor > 0.0).then_some(Self {
+            cu: u0,
+            cv: v0,
+            f0,
+            l_major,
+            major,
+            minor,
+        })
     }
 }
 

@@ -94,7 +94,16 @@ fn count_votes_beating(
     eps_d: f64,
     to_beat: Option<usize>,
 ) -> Option<usize> {
-    let votes = conic_voter_test(k, eps_d);
+    count_beating(conic_voter_test(k, eps_d), points, to_beat)
+}
+
+/// [`count_votes_beating`] with any vote test.
+#[inline(always)]
+fn count_beating(
+    votes: impl Fn([f64; 2]) -> bool,
+    points: &[[f64; 2]],
+    to_beat: Option<usize>,
+) -> Option<usize> {
     let n = points.len();
     // With `votes > to_beat`, at most `n - to_beat - 1` points may miss.
     let miss_limit = match to_beat {
@@ -298,27 +307,15 @@ mod tests {
     mod reference {
         use super::super::*;
 
+        /// The early-stopped count (shared: it is tested against the full count) with the
+        /// ellipse's own vote test.
         fn count_votes_beating(
             e: &Ellipse,
             points: &[[f64; 2]],
             eps_d: f64,
             to_beat: Option<usize>,
         ) -> Option<usize> {
-            let votes = voter_test(e, eps_d);
-            let n = points.len();
-            let miss_limit = match to_beat {
-                None => n + 1,
-                Some(b) if b >= n => return None,
-                Some(b) => n - b,
-            };
-            let mut misses = 0;
-            for block in points.chunks(16) {
-                misses += block.iter().filter(|p| !votes(**p)).count();
-                if misses >= miss_limit {
-                    return None;
-                }
-            }
-            Some(n - misses)
+            count_beating(voter_test(e, eps_d), points, to_beat)
         }
 
         pub fn vote(points: &[[f64; 2]], eps_d: f64, m: usize, seed: u64) -> Option<Vote> {
