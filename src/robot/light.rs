@@ -2,8 +2,8 @@
 //! the calibration and measurement modules), with a simulated implementation whose intensity
 //! the simulated camera reads.
 
-use std::cell::Cell;
-use std::rc::Rc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 
 /// What went wrong with the light source.
 #[non_exhaustive]
@@ -25,16 +25,18 @@ pub trait LightSource {
     fn intensity(&self) -> f64;
 }
 
-/// A simulated light; clones share the same state (the simulated camera holds one).
+/// A simulated light; clones share the same state (the simulated camera holds one), also
+/// across threads.
 #[derive(Clone, Debug)]
 pub struct SimLight {
-    level: Rc<Cell<f64>>,
+    /// The intensity fraction's bits (`f64::to_bits`).
+    level: Arc<AtomicU64>,
 }
 
 impl Default for SimLight {
     fn default() -> Self {
         Self {
-            level: Rc::new(Cell::new(1.0)),
+            level: Arc::new(AtomicU64::new(1.0f64.to_bits())),
         }
     }
 }
@@ -44,12 +46,12 @@ impl LightSource for SimLight {
         if !(0.0..=1.0).contains(&fraction) {
             return Err(LightError::InvalidIntensity(fraction));
         }
-        self.level.set(fraction);
+        self.level.store(fraction.to_bits(), Ordering::Relaxed);
         Ok(fraction)
     }
 
     fn intensity(&self) -> f64 {
-        self.level.get()
+        f64::from_bits(self.level.load(Ordering::Relaxed))
     }
 }
 

@@ -29,8 +29,7 @@ use nalgebra::{Translation3, UnitQuaternion};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use std::cell::RefCell;
-use std::rc::Rc;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 /// A configured error for the poses near one target.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -128,10 +127,10 @@ struct State {
 }
 
 /// The simulated robot; clones share one robot (the simulated camera keeps a clone to see the
-/// actual pose).
+/// actual pose), also across threads (a simulated controller serves it over the robot link).
 #[derive(Clone, Debug)]
 pub struct SimRobot {
-    state: Rc<RefCell<State>>,
+    state: Arc<Mutex<State>>,
 }
 
 fn normal(sigma: f64) -> Normal<f64> {
@@ -144,7 +143,7 @@ impl SimRobot {
         config.validate()?;
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
         let robot = Self {
-            state: Rc::new(RefCell::new(State {
+            state: Arc::new(Mutex::new(State {
                 config,
                 rng,
                 commanded: start,
@@ -155,7 +154,7 @@ impl SimRobot {
             })),
         };
         {
-            let mut s = robot.state.borrow_mut();
+            let mut s = robot.lock();
             s.target = nearest_target(&s.config, &start);
             let (e, tool) = target_error(&mut s, &start);
             s.tool = tool;
@@ -164,19 +163,25 @@ impl SimRobot {
         Ok(robot)
     }
 
+    /// The robot's state. A panic while it was held (only a bug could cause one) leaves the
+    /// state as it was after the last completed statement, so the lock is taken regardless.
+    fn lock(&self) -> MutexGuard<'_, State> {
+        self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
     /// The true pose `T_B_D` of the drill TCP (simulation only: a real controller cannot know it).
     pub fn actual_pose(&self) -> Pose {
-        self.state.borrow().actual
+        self.lock().actual
     }
 
     /// Number of moves executed.
     pub fn moves(&self) -> usize {
-        self.state.borrow().moves
+        self.lock().moves
     }
 
     /// Changes the factor applied to small moves (fault injection: 0 = stuck robot).
     pub fn set_motion_scale(&self, scale: f64) {
-        self.state.borrow_mut().config.motion_scale = scale;
+        self.lock().config.motion_scale = scale;
     }
 }
 
@@ -232,7 +237,7 @@ fn target_error(s: &mut State, pose: &Pose) -> (SmallPoseError, Pose) {
 
 impl Robot for SimRobot {
     fn pose(&self) -> Result<Pose, RobotError> {
-        Ok(self.state.borrow().commanded)
+        Ok(self.lock().commanded)
     }
 
     //= spec/measurement.md#simulated-cell
@@ -248,7 +253,7 @@ impl Robot for SimRobot {
     //# A move longer than the robot's largest move MUST be refused and MUST leave the robot where it
     //# was.
     fn move_to(&mut self, target: &Pose) -> Result<(), RobotError> {
-        let mut s = self.state.borrow_mut();
+        let mut s = self.lock();
         if !target.is_finite() {
             return Err(RobotError::InvalidMotion(format!(
                 "target pose is not finite: {target}"
