@@ -16,7 +16,7 @@ SECONDS_EACH="${1:-7}"
 shift || true
 TARGETS=("$@")
 if [ ${#TARGETS[@]} -eq 0 ]; then
-    TARGETS=(image_detect board_toml budget_toml calibration_json records_xml shard csv)
+    TARGETS=(image_detect board_toml budget_toml calibration_json records_xml shard csv kuka_link)
 fi
 export RUSTC_BOOTSTRAP=1
 if ! cargo fuzz --version >/dev/null 2>&1; then

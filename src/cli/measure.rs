@@ -3,11 +3,14 @@
 //! ```text
 //! drillvision measure --calibration FILE IMAGE [--format text|json]
 //!                     [--records FILE --hole-id N --name S --nominal X,Y,Z --pose X,Y,Z,RX,RY,RZ]
+//!                     [--robot HOST:PORT [--base X,Y,Z,RX,RY,RZ]]
 //! ```
 //!
 //! JSON: `{"image", "center_px": [u, v], "rms_px", "deviation_tcp_mm": [x, y],
 //! "hole_drill_mm": [x, y], "calibration"}` and, with `--pose` (the drill TCP pose `T_W_D` when
 //! the image was taken: position in mm, rotation vector in rad), `"hole_world_mm": [x, y, z]`.
+//! `--robot` reads the pose from a KUKA controller instead (`$POS_ACT` over KUKAVARPROXY,
+//! spec/robot-link.md), composed with the robot base `--base` (`T_W_B`).
 //! With `--records`, the measurement is appended to the XML records file (atomically).
 
 use super::CliError;
@@ -59,18 +62,54 @@ pub struct MeasureArgs {
     )]
     pub nominal: Option<String>,
     /// Drill TCP pose T_W_D at the image: X,Y,Z (mm),RX,RY,RZ (rotation vector, rad).
-    #[arg(long, value_name = "X,Y,Z,RX,RY,RZ", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "X,Y,Z,RX,RY,RZ",
+        allow_hyphen_values = true,
+        conflicts_with = "robot"
+    )]
     pub pose: Option<String>,
+    /// Read the drill TCP pose T_B_D from a KUKA controller's $POS_ACT over KUKAVARPROXY
+    /// (host:port) instead of --pose; the image must have been taken at the robot's pose.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub robot: Option<String>,
+    /// With --robot: the robot base in the world, T_W_B: X,Y,Z (mm),RX,RY,RZ (rotation vector,
+    /// rad); default the identity (world = robot base).
+    #[arg(
+        long,
+        value_name = "X,Y,Z,RX,RY,RZ",
+        allow_hyphen_values = true,
+        requires = "robot"
+    )]
+    pub base: Option<String>,
 }
 
-fn numbers(what: &str, s: &str, n: usize) -> Result<Vec<f64>, CliError> {
-    let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
-    match v {
-        Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(v),
-        _ => Err(CliError::usage(format!(
-            "{what} must be {n} finite numbers separated by commas, got {s:?}"
-        ))),
+/// A pose from six numbers: position in mm, rotation vector in rad.
+fn pose_of(what: &str, text: &str) -> Result<Pose, CliError> {
+    let v = super::numbers(what, text, 6)?;
+    Ok(Pose::from_rotation_vector(
+        [v[3], v[4], v[5]].map(Radians),
+        SpacePoint::new(v[0], v[1], v[2]),
+    ))
+}
+
+/// The drill TCP pose `T_W_D` at the image: `--pose`, or `--base` times the robot's `$POS_ACT`.
+fn image_pose(args: &MeasureArgs) -> Result<Option<Pose>, CliError> {
+    if let Some(p) = &args.pose {
+        return pose_of("--pose", p).map(Some);
     }
+    let Some(address) = &args.robot else {
+        return Ok(None);
+    };
+    let t_w_b = match &args.base {
+        Some(b) => pose_of("--base", b)?,
+        None => Pose::identity(),
+    };
+    use drillvision::robot::kuka::{KukaRobot, LinkConfig};
+    use drillvision::robot::Robot;
+    let robot = KukaRobot::connect(LinkConfig::new(address.clone())).map_err(CliError::failed)?;
+    let t_b_d = robot.pose().map_err(CliError::failed)?;
+    Ok(Some(t_w_b * t_b_d))
 }
 
 /// Runs `measure`.
@@ -81,18 +120,19 @@ pub fn run(args: MeasureArgs) -> Result<ExitCode, CliError> {
     let nominal = args
         .nominal
         .as_deref()
-        .map(|n| numbers("--nominal", n, 3))
+        .map(|n| super::numbers("--nominal", n, 3))
         .transpose()?;
     if args.records.is_some()
         && (args.hole_id.is_none()
             || args.name.is_none()
             || nominal.is_none()
-            || args.pose.is_none())
+            || (args.pose.is_none() && args.robot.is_none()))
     {
         return Err(CliError::usage(
-            "--records needs --hole-id, --name, --nominal and --pose",
+            "--records needs --hole-id, --name, --nominal and --pose (or --robot)",
         ));
     }
+    let pose = image_pose(&args)?;
     //= spec/inputs.md#image-decoding
     //# `measure` MUST compare the image size in the file's header with the calibration's
     //# before decoding any pixel.
@@ -118,23 +158,13 @@ pub fn run(args: MeasureArgs) -> Result<ExitCode, CliError> {
     .map_err(|e| CliError::failed(format!("{}: {e}", args.image.display())))?;
     let dev = cal.pixel_to_tcp(d.center);
     let drill = cal.tcp_to_drill(dev);
-    let pose = match &args.pose {
-        Some(p) => {
-            let v = numbers("--pose", p, 6)?;
-            Some(Pose::from_rotation_vector(
-                [v[3], v[4], v[5]].map(Radians),
-                SpacePoint::new(v[0], v[1], v[2]),
-            ))
-        }
-        None => None,
-    };
     let world = pose.map(|t| t.transform_point(SpacePoint::on_plane(drill)));
     if let Some(path) = &args.records {
         let (Some(id), Some(name), Some(nom), Some(w)) =
             (args.hole_id, args.name.clone(), nominal, world)
         else {
             return Err(CliError::usage(
-                "--records needs --hole-id, --name, --nominal and --pose",
+                "--records needs --hole-id, --name, --nominal and --pose (or --robot)",
             ));
         };
         append_with_timeout(

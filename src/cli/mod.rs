@@ -33,6 +33,7 @@ pub mod experiment;
 pub mod live;
 pub mod measure;
 pub mod simulate_camera;
+pub mod simulate_robot;
 pub mod table1;
 pub mod verify_axis;
 
@@ -117,6 +118,17 @@ pub fn decode_limits() -> Result<drillvision::image::DecodeLimits, CliError> {
             })?;
     }
     Ok(l)
+}
+
+/// Parses the value of option `what`: `n` finite numbers separated by commas.
+pub fn numbers(what: &str, s: &str, n: usize) -> Result<Vec<f64>, CliError> {
+    let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(v),
+        _ => Err(CliError::usage(format!(
+            "{what} must be {n} finite numbers separated by commas, got {s:?}"
+        ))),
+    }
 }
 
 /// How long an append to the XML records waits for another writer: 30 s, or

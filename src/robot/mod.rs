@@ -7,6 +7,7 @@
 //! Pose errors are the core's [`SmallPoseError`] `(delta, eps)`.
 
 pub mod cell;
+pub mod kuka;
 pub mod light;
 pub mod sim;
 
@@ -33,6 +34,9 @@ pub enum RobotError {
     /// The controller refused or failed.
     #[error("robot controller error: {0}")]
     Controller(String),
+    /// The link to the controller failed (KUKAVARPROXY).
+    #[error(transparent)]
+    Link(#[from] kuka::LinkError),
 }
 
 /// A robot that carries the end-effector.

@@ -166,7 +166,9 @@ impl SimRobot {
     /// The robot's state. A panic while it was held (only a bug could cause one) leaves the
     /// state as it was after the last completed statement, so the lock is taken regardless.
     fn lock(&self) -> MutexGuard<'_, State> {
-        self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+        self.state
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
     /// The true pose `T_B_D` of the drill TCP (simulation only: a real controller cannot know it).
