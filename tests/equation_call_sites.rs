@@ -116,6 +116,14 @@ const INLINE_FORMS: &[(&str, &str)] = &[
         "eq. (4): the Abbe term (call eq04_camera_cs_calibration_error::abbe_terms)",
     ),
     (
+        "x0*sa-y0*ca",
+        "eq. (8): the derivative of the translation by alpha (call eq08_hand_eye::planar_sensitivities)",
+    ),
+    (
+        "-sa*d0[0]+ca*d0[1]",
+        "eq. (8): the derivative of the rotation block by alpha (call eq08_hand_eye::planar_sensitivities)",
+    ),
+    (
         "Pose::translation(0.0,0.0,cam.z0)",
         "eq. (4): camera CS offset by z (call eq04_camera_cs_calibration_error::estimated_tcp_exact)",
     ),

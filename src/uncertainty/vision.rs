@@ -21,7 +21,7 @@
 use super::distributions::{Distribution, InputSet};
 use super::montecarlo::Model;
 use super::BudgetError;
-use crate::equations::eq08_hand_eye::PlanarHandEye;
+use crate::equations::eq08_hand_eye::{planar_sensitivities, PlanarHandEye};
 use crate::equations::{eq01_hole_in_camera_cs, eq04_camera_cs_calibration_error};
 use crate::pose::SmallPoseError;
 use crate::units::{Millimetres, PlanePoint, Radians};
@@ -83,8 +83,11 @@ pub struct ModelConfig {
 }
 
 impl ModelConfig {
-    /// Checks the parameters (finite, positive where needed).
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the parameters (finite, positive where needed); the error names the key.
+    pub fn validate(&self) -> Result<(), ModelConfigError> {
+        let bad = |key: &'static str, value: f64, rule: &'static str| {
+            Err(ModelConfigError { key, value, rule })
+        };
         let pos = [
             ("object_distance_mm", self.object_distance_mm),
             ("scale_mm_per_px", self.scale_mm_per_px),
@@ -92,11 +95,9 @@ impl ModelConfig {
             ("hole_radius_mm", self.hole_radius_mm),
             ("tolerance_radius_mm", self.tolerance_radius_mm),
         ];
-        for (name, v) in pos {
+        for (key, v) in pos {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!(
-                    "[model] {name} = {v} must be a positive finite number"
-                ));
+                return bad(key, v, "must be a positive finite number");
             }
         }
         let fin = [
@@ -107,25 +108,31 @@ impl ModelConfig {
             ("hole_offset_mm[0]", self.hole_offset_mm[0]),
             ("hole_offset_mm[1]", self.hole_offset_mm[1]),
         ];
-        for (name, v) in fin {
+        for (key, v) in fin {
             if !v.is_finite() {
-                return Err(format!("[model] {name} = {v} must be finite"));
+                return bad(key, v, "must be finite");
             }
         }
         if !(self.coverage > 0.0 && self.coverage < 1.0) {
-            return Err(format!(
-                "[model] coverage = {} must be in (0, 1)",
-                self.coverage
-            ));
+            return bad("coverage", self.coverage, "must be in (0, 1)");
         }
         if self.iterations == 0 || self.iterations > 100 {
-            return Err(format!(
-                "[model] iterations = {} must be in 1..=100",
-                self.iterations
-            ));
+            return bad("iterations", self.iterations as f64, "must be in 1..=100");
         }
         Ok(())
     }
+}
+
+/// A `[model]` parameter of a budget that is out of its range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("[model] {key} = {value} {rule}")]
+pub struct ModelConfigError {
+    /// The key in `[model]` (with an index for arrays: `hole_offset_mm[1]`).
+    pub key: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// The rule it breaks.
+    pub rule: &'static str,
 }
 
 /// One input quantity of the vision model: name, unit, meaning.
@@ -211,9 +218,9 @@ pub struct VisionModel {
 impl VisionModel {
     /// The model with fixed parameters `cfg` (validated).
     pub fn new(cfg: ModelConfig) -> Result<Self, BudgetError> {
-        cfg.validate().map_err(|message| BudgetError::Budget {
+        cfg.validate().map_err(|e| BudgetError::Budget {
             path: "<model>".into(),
-            message,
+            message: e.to_string(),
         })?;
         let true_hand_eye = eq8(cfg.alpha_rad, cfg.array_centre_mm, cfg.mandril_offset_mm);
         Ok(Self { cfg, true_hand_eye })
@@ -448,13 +455,13 @@ impl VisionModel {
         let du = self.pitch_px();
         let d0 = c.hole_offset_mm;
         let [x0, y0] = c.array_centre_mm;
-        let (sa, ca) = c.alpha_rad.sin_cos();
         let a = self.true_hand_eye.rotation;
-        // ∂A/∂α · d0, ∂t/∂α, ∂t/∂x0, ∂t/∂y0 for A = [[c, s], [-s, c]], t of eq. (8).
-        let da_d0 = [-sa * d0[0] + ca * d0[1], -ca * d0[0] - sa * d0[1]];
-        let dt_da = [x0 * sa - y0 * ca, y0 * sa + x0 * ca];
-        let dt_dx0 = [-ca, sa];
-        let dt_dy0 = [-sa, -ca];
+        // ∂A/∂α · d0, ∂t/∂α, ∂t/∂x0, ∂t/∂y0 of eq. (8), from its module.
+        let eq8_sens = planar_sensitivities(Radians(c.alpha_rad), PlanePoint::new(x0, y0), d0);
+        let da_d0 = eq8_sens.rotation_alpha;
+        let dt_da = eq8_sens.translation_alpha;
+        let dt_dx0 = eq8_sens.x0;
+        let dt_dy0 = eq8_sens.y0;
         // One servo move commands exactly the single measured offset: the non-iterative case.
         let iterative = c.mode == MeasurementMode::Iterative && c.iterations >= 2;
         let mut set = |j: usize, v: [f64; 2]| {
@@ -677,11 +684,7 @@ impl Budget {
         let model = raw.model.into_inner();
         model.validate().map_err(|m| {
             // Point at the offending key's line inside [model] when it is there.
-            let key = m
-                .trim_start_matches("[model] ")
-                .split([' ', '['])
-                .next()
-                .unwrap_or("");
+            let key = m.key.split('[').next().unwrap_or(m.key);
             let line = text
                 .lines()
                 .enumerate()

@@ -79,9 +79,99 @@ impl PlanarHandEye {
     }
 }
 
+/// The first-order sensitivities of eq. (8)'s planar map `p_D = A(alpha) p + t(alpha, x0, y0,
+/// L)` at one point `p`: each field is the partial derivative of `p_D` (mm) with respect to one
+/// parameter. The uncertainty model's analytic sensitivities take them from here, so that the
+/// derivative of eq. (8) is written once, beside the equation, and tested against its
+/// printed form by finite differences.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct PlanarHandEyeSensitivities {
+    /// `dA/dalpha p` (mm/rad): the rotation block's derivative applied to `p`.
+    pub rotation_alpha: [f64; 2],
+    /// `dt/dalpha` (mm/rad).
+    pub translation_alpha: [f64; 2],
+    /// `dt/dx0` (mm/mm).
+    pub x0: [f64; 2],
+    /// `dt/dy0` (mm/mm).
+    pub y0: [f64; 2],
+    /// `dt/dL` (mm/mm).
+    pub l: [f64; 2],
+}
+
+impl PlanarHandEyeSensitivities {
+    /// The derivative of `p_D` with respect to alpha: `dA/dalpha p + dt/dalpha`.
+    pub fn alpha(&self) -> [f64; 2] {
+        [
+            self.rotation_alpha[0] + self.translation_alpha[0],
+            self.rotation_alpha[1] + self.translation_alpha[1],
+        ]
+    }
+}
+
+/// The sensitivities of eq. (8) at `alpha`, `(x0, y0)` and the camera-TCP point `p` (mm):
+/// the derivatives of the printed matrix's entries `[[c, s], [-s, c]]` and
+/// `t = (-(x0 c + y0 s), -L - (y0 c - x0 s))`.
+pub fn planar_sensitivities(
+    alpha: Radians,
+    origin: PlanePoint,
+    p: [f64; 2],
+) -> PlanarHandEyeSensitivities {
+    let (s, c) = alpha.0.sin_cos();
+    let (x0, y0) = (origin.x, origin.y);
+    PlanarHandEyeSensitivities {
+        rotation_alpha: [-s * p[0] + c * p[1], -c * p[0] - s * p[1]],
+        translation_alpha: [x0 * s - y0 * c, y0 * s + x0 * c],
+        x0: [-c, s],
+        y0: [-s, -c],
+        l: [0.0, -1.0],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sensitivities_equal_central_differences_of_the_printed_matrix() {
+        // Central differences of `hand_eye_matrix` applied to p (step 1e-6, error ~1e-12).
+        let map = |a: f64, x0: f64, y0: f64, l: f64, p: [f64; 2]| {
+            let m = hand_eye_matrix(Radians(a), PlanePoint::new(x0, y0), Millimetres(l));
+            let q = m.transform_point(SpacePoint::new(p[0], p[1], 0.0));
+            [q.x, q.y]
+        };
+        let h = 1e-6;
+        for &(a, x0, y0, l, p) in &[
+            (0.0, 0.0, 0.0, 60.0, [0.0, 0.0]),
+            (0.02, 1.5, -0.7, 60.0, [0.3, -0.2]),
+            (-0.4, -3.0, 2.5, 45.0, [2.0, 5.0]),
+            (1.3, 0.2, 9.0, 120.0, [-7.0, 1.0]),
+        ] {
+            let sens = planar_sensitivities(Radians(a), PlanePoint::new(x0, y0), p);
+            let diff = |f: &dyn Fn(f64) -> [f64; 2]| {
+                let (up, down) = (f(h), f(-h));
+                [(up[0] - down[0]) / (2.0 * h), (up[1] - down[1]) / (2.0 * h)]
+            };
+            let close = |got: [f64; 2], want: [f64; 2], what: &str| {
+                for i in 0..2 {
+                    assert!(
+                        (got[i] - want[i]).abs() < 1e-7,
+                        "{what}: {got:?} vs {want:?}"
+                    );
+                }
+            };
+            close(sens.alpha(), diff(&|e| map(a + e, x0, y0, l, p)), "alpha");
+            close(sens.x0, diff(&|e| map(a, x0 + e, y0, l, p)), "x0");
+            close(sens.y0, diff(&|e| map(a, x0, y0 + e, l, p)), "y0");
+            close(sens.l, diff(&|e| map(a, x0, y0, l + e, p)), "L");
+            // The rotation part alone: the derivative at the origin's translation held fixed.
+            let rot = diff(&|e| {
+                let q = map(a + e, x0, y0, l, p);
+                let t = map(a + e, x0, y0, l, [0.0, 0.0]);
+                [q[0] - t[0], q[1] - t[1]]
+            });
+            close(sens.rotation_alpha, rot, "dA/dalpha p");
+        }
+    }
 
     #[test]
     fn planar_form_equals_the_printed_matrix_and_the_composition() {
