@@ -72,6 +72,15 @@ fn the_bivariate_summary_of_a_small_hand_computed_sample() {
 }
 
 #[test]
+fn a_coverage_region_needs_more_trials_than_one_over_one_minus_p() {
+    // p = 0.95: at least ceil(1 / 0.05) + 1 = 21 pairs.
+    let v: Vec<f64> = (0..20).map(f64::from).collect();
+    assert!(summarise_xy(&v, &v, 0.95, None).is_err());
+    let w: Vec<f64> = (0..21).map(f64::from).collect();
+    assert!(summarise_xy(&w, &w, 0.95, None).is_ok());
+}
+
+#[test]
 fn a_zero_standard_deviation_is_a_constant_not_an_error() {
     assert!(Distribution::Normal { mean: 1.0, sd: 0.0 }
         .validate()
@@ -184,4 +193,115 @@ fn a_model_without_analytic_sensitivities_gets_central_differences() {
     assert!((r.sensitivities[0] - 3.0).abs() < 1e-9 && (r.sensitivities[1] + 5.0).abs() < 1e-9);
     assert!((r.standard_uncertainty[0] - 61f64.sqrt()).abs() < 1e-9);
     assert!((r.estimate[0] - (3.0 - 10.0)).abs() < 1e-12);
+}
+
+#[test]
+fn the_curvilinear_trapezoids_standard_deviation_of_jcgm_101_6_4_3_3() {
+    // a = -1, b = 1, d = 0.3: V = (b - a)^2 / 12 + d^2 / 9 = 1/3 + 0.01 (JCGM 101 6.4.3.3).
+    let sd = Distribution::CurvilinearTrapezoid {
+        a: -1.0,
+        b: 1.0,
+        d: 0.3,
+    }
+    .standard_deviation();
+    assert!((sd - (1.0f64 / 3.0 + 0.01).sqrt()).abs() < 1e-15);
+}
+
+#[test]
+fn correlated_normals_are_sampled_with_their_means_and_covariance() {
+    // N((10, -5), [[4, 3], [3, 9]]) (r = 0.5): 40000 draws; the sample means and covariance
+    // within five standard errors (se of a covariance ~ sqrt((s11 s22 + s12^2) / n)).
+    let set = InputSet {
+        entries: vec![InputEntry::Joint(CorrelatedNormals::from_correlation(
+            vec![10.0, -5.0],
+            &[2.0, 3.0],
+            &[1.0, 0.5, 0.5, 1.0],
+        ))],
+        correlated: vec![],
+    };
+    let model = FnModel::new(2, 2, |x: &[f64], y: &mut [f64]| y.copy_from_slice(x));
+    let n = 40_000u64;
+    let s = MonteCarlo {
+        seed: 3,
+        threads: 1,
+    }
+    .simulate(&model, &set, 0..n, &|_| {})
+    .unwrap();
+    let (a, b) = (s.column(0), s.column(1));
+    let nf = n as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / nf, b.iter().sum::<f64>() / nf);
+    assert!((ma - 10.0).abs() < 5.0 * 2.0 / nf.sqrt(), "{ma}");
+    assert!((mb + 5.0).abs() < 5.0 * 3.0 / nf.sqrt(), "{mb}");
+    let cov = |p: &[f64], mp: f64, q: &[f64], mq: f64| {
+        p.iter()
+            .zip(q)
+            .map(|(x, y)| (x - mp) * (y - mq))
+            .sum::<f64>()
+            / (nf - 1.0)
+    };
+    let se = |v: f64| 5.0 * (v / nf).sqrt();
+    assert!((cov(&a, ma, &a, ma) - 4.0).abs() < se(2.0 * 16.0), "var a");
+    assert!((cov(&b, mb, &b, mb) - 9.0).abs() < se(2.0 * 81.0), "var b");
+    assert!((cov(&a, ma, &b, mb) - 3.0).abs() < se(36.0 + 9.0), "cov");
+    // Trials 100..110 of column 1 are the same values as the column.
+    assert_eq!(s.column_range(1, 100..110), b[100..110].to_vec());
+}
+
+#[test]
+fn budget_rows_of_the_second_output_use_its_own_sensitivities() {
+    // y1 = x1 + x2, y2 = 2 x1 - 3 x2; u(x1) = 1, u(x2) = 2: the rows of y2 have contributions
+    // |2 * 1| = 2 and |-3 * 2| = 6, shares 4/40 and 36/40.
+    let model = FnModel::new(2, 2, |x: &[f64], y: &mut [f64]| {
+        y[0] = x[0] + x[1];
+        y[1] = 2.0 * x[0] - 3.0 * x[1];
+    });
+    let inputs = InputSet::independent([
+        Distribution::Normal { mean: 0.0, sd: 1.0 },
+        Distribution::Normal { mean: 0.0, sd: 2.0 },
+    ]);
+    let guf = gum_framework(&model, &inputs, 0.95).unwrap();
+    let names = vec!["a".to_string(), "b".to_string()];
+    let units = vec!["mm".to_string(), "mm".to_string()];
+    let rows = drillvision_uncertainty::gum::budget_rows(&guf, &inputs, &names, &units, 1);
+    assert_eq!(rows.len(), 2);
+    assert!((rows[0].sensitivity - 2.0).abs() < 1e-9 && (rows[1].sensitivity + 3.0).abs() < 1e-9);
+    assert!((rows[0].contribution - 2.0).abs() < 1e-9 && (rows[1].contribution - 6.0).abs() < 1e-9);
+    assert!((rows[0].share - 0.1).abs() < 1e-9 && (rows[1].share - 0.9).abs() < 1e-9);
+    let first = drillvision_uncertainty::gum::budget_rows(&guf, &inputs, &names, &units, 0);
+    assert!((first[1].contribution - 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn the_adaptive_procedure_stops_at_two_blocks_for_a_constant_output() {
+    // A constant output has u(y) = 0, tolerance 0 and block spreads 0: stable at once.
+    let model = FnModel::new(1, 1, |_: &[f64], y: &mut [f64]| y[0] = 2.5);
+    let inputs = InputSet::independent([Distribution::Normal { mean: 0.0, sd: 1.0 }]);
+    let cfg = AdaptiveConfig {
+        block_size: Some(1000),
+        max_trials: 100_000,
+        ..AdaptiveConfig::new(2)
+    };
+    let run = MonteCarlo {
+        seed: 1,
+        threads: 1,
+    }
+    .adaptive(&model, &inputs, &cfg, &|_| {})
+    .unwrap();
+    assert!(run.converged);
+    assert_eq!(run.blocks, 2);
+}
+
+#[test]
+fn a_correlation_group_naming_a_slot_beyond_the_inputs_is_ignored_by_the_covariance() {
+    let set = InputSet {
+        entries: vec![InputEntry::Scalar(Distribution::Normal {
+            mean: 0.0,
+            sd: 1.0,
+        })],
+        correlated: vec![NormalGroup {
+            slots: vec![0, 1],
+            correlation: vec![1.0, 0.5, 0.5, 1.0],
+        }],
+    };
+    assert_eq!(set.covariance(), vec![1.0]);
 }

@@ -23,6 +23,11 @@ fn normal_quantile_in_the_centre_and_both_tails() {
         (0.999, 3.090_232_306_167_813_5),
         (1e-10, -6.361_340_902_404_056),
         (1e-6, -4.753_424_308_822_899),
+        // The far tail (p < exp(-25)): the root of erfc(-z / sqrt 2) / 2 = p by bisection on
+        // the C library's erfc (Python's math.erfc, 200 halvings).
+        (1e-12, -7.034_483_825_301_132),
+        (1e-20, -9.262_340_089_798_407),
+        (1e-50, -14.933_337_534_788_489),
     ] {
         let got = normal_quantile(p);
         assert!(
