@@ -15,6 +15,7 @@
 
 pub mod detector_study;
 pub mod report;
+pub mod simulated_cell;
 pub mod vision;
 
 pub use drillvision_uncertainty::{
