@@ -16,6 +16,7 @@
 pub mod detector_study;
 pub mod report;
 pub mod simulated_cell;
+pub mod table1_joint;
 pub mod vision;
 
 pub use drillvision_uncertainty::{

@@ -226,6 +226,18 @@ pub fn budget_toml(
         "tracker_sigma_mm (target and axis fit)",
     );
     input("tracker_y", cfg.tracker_sigma_mm, "mm", "tracker_sigma_mm");
+    input(
+        "target_height_tilt_x",
+        0.0,
+        "mm",
+        "the simulated tracker measures the target at the surface",
+    );
+    input(
+        "target_height_tilt_y",
+        0.0,
+        "mm",
+        "the simulated tracker measures the target at the surface",
+    );
     s
 }
 

@@ -195,9 +195,39 @@ pub mod idx {
         HANDEYE_THERMAL_L = 34, "handeye_thermal_l", "mm", "Change of the camera-TCP-to-drill-TCP distance L between calibration and use (thermal growth of the end-effector).";
         CAMERA_TILT_DRIFT_X = 35, "camera_tilt_drift_x", "rad", "Tilt of the camera about X after calibration (mount drift): moves the camera TCP by the full lever z, under both calibrations.";
         CAMERA_TILT_DRIFT_Y = 36, "camera_tilt_drift_y", "rad", "Tilt of the camera about Y after calibration.";
+        TARGET_TILT_X = 37, "target_height_tilt_x", "mm", "Verification geometry: the tracker target's height above the surface times the angle between the drill axis and the hole's axis, X (enters the verified error only).";
+        TARGET_TILT_Y = 38, "target_height_tilt_y", "mm", "Same, Y.";
     }
     /// The number of inputs.
-    pub const COUNT: usize = 37;
+    pub const COUNT: usize = 39;
+
+    /// The inputs that one calibration session shares between all the holes it measures
+    /// (the board and its image, the tool change, the hand-eye and its drift, the
+    /// registration of the drill-TCP axes, the detector's bias, the robot's systematic
+    /// small-move scale error); the others are drawn anew for every hole. Table 1's six holes
+    /// are one session (spec/uncertainty.md, "Table 1 as one draw of six").
+    pub const PER_SESSION: &[usize] = &[
+        DET_BIAS_U,
+        DET_BIAS_V,
+        BOARD_PITCH_REL,
+        CAL_SPAN_U,
+        CAL_SPAN_V,
+        CAL_CENTRE_U,
+        CAL_CENTRE_V,
+        CAL_ALPHA,
+        BOARD_L,
+        BOARD_X,
+        RUNOUT_X,
+        RUNOUT_Y,
+        FOCUS_Z,
+        HANDEYE_EPS_X,
+        HANDEYE_EPS_Y,
+        SERVO_REL,
+        TCP_AXES_PSI,
+        HANDEYE_THERMAL_L,
+        CAMERA_TILT_DRIFT_X,
+        CAMERA_TILT_DRIFT_Y,
+    ];
 }
 
 /// Names of the outputs.
@@ -425,8 +455,8 @@ impl Model for VisionModel {
             est[1] - tru[1] + x[BOARD_L] + x[RUNOUT_Y] + x[REPEAT_Y] + x[SHIFT_Y] - x[SERVO_POSE_Y];
         y[0] = ex;
         y[1] = ey;
-        y[2] = ex + x[TRACKER_X];
-        y[3] = ey + x[TRACKER_Y];
+        y[2] = ex + x[TRACKER_X] + x[TARGET_TILT_X];
+        y[3] = ey + x[TRACKER_Y] + x[TARGET_TILT_Y];
     }
 
     fn sensitivities(&self, x: &[f64]) -> Option<Vec<f64>> {
@@ -440,7 +470,7 @@ impl Model for VisionModel {
 }
 
 impl VisionModel {
-    /// The analytic first-order sensitivity coefficients at zero input errors, 4 × 37
+    /// The analytic first-order sensitivity coefficients at zero input errors, 4 × 39
     /// row-major (spec/uncertainty.md#sensitivities).
     pub fn sensitivities_at_zero(&self) -> Vec<f64> {
         //= spec/uncertainty.md#sensitivities
@@ -538,6 +568,8 @@ impl VisionModel {
         // Robot orientation errors ε_x, ε_y: second order (Δ ε) at zero errors: coefficient 0.
         s[2 * n + TRACKER_X] = 1.0;
         s[3 * n + TRACKER_Y] = 1.0;
+        s[2 * n + TARGET_TILT_X] = 1.0;
+        s[3 * n + TARGET_TILT_Y] = 1.0;
         s
     }
 }
