@@ -91,11 +91,8 @@ fn the_readme_figures_of_the_joint_comparison() {
             (100.0 * j.p_min_at_least - min_pct).abs() <= 0.05 + 1e-9,
             "{s:?}: {j:?}"
         );
-        for i in 0..2 {
-            assert!(
-                (j.mean_interval[i] - interval[i]).abs() <= 5e-4 + 1e-12,
-                "{s:?}: {j:?}"
-            );
+        for (got, want) in j.mean_interval.iter().zip(interval) {
+            assert!((got - want).abs() <= 5e-4 + 1e-12, "{s:?}: {j:?}");
         }
     }
 }
