@@ -305,3 +305,133 @@ fn a_correlation_group_naming_a_slot_beyond_the_inputs_is_ignored_by_the_covaria
     };
     assert_eq!(set.covariance(), vec![1.0]);
 }
+
+#[test]
+fn student_t_against_closed_forms_on_both_sides() {
+    use drillvision_uncertainty::special::{student_t_cdf, student_t_quantile};
+    // nu = 1 (Cauchy): F(t) = 1/2 + atan(t)/pi; nu = 2: F(t) = 1/2 + t / (2 sqrt(2 + t^2)).
+    for t in [-30.0, -3.0, -1.0, -0.2, 0.0, 0.7, 1.0, 4.0, 25.0] {
+        let cauchy = 0.5 + f64::atan(t) / std::f64::consts::PI;
+        assert!(
+            (student_t_cdf(t, 1.0) - cauchy).abs() < 1e-12,
+            "nu 1, t {t}"
+        );
+        let two = 0.5 + t / (2.0 * (2.0 + t * t).sqrt());
+        assert!((student_t_cdf(t, 2.0) - two).abs() < 1e-12, "nu 2, t {t}");
+    }
+    // Quantiles below and above 1/2 from the same closed forms: t = tan(pi (p - 1/2)) (nu 1),
+    // t = (2p - 1) sqrt(2 / (4 p (1 - p))) (nu 2).
+    for p in [0.001, 0.025, 0.3, 0.7, 0.975, 0.999] {
+        let cauchy = (std::f64::consts::PI * (p - 0.5)).tan();
+        assert!(
+            (student_t_quantile(p, 1.0) - cauchy).abs() < 1e-9 * cauchy.abs().max(1.0),
+            "nu 1, p {p}"
+        );
+        let two = (2.0 * p - 1.0) * (2.0 / (4.0 * p * (1.0 - p))).sqrt();
+        assert!(
+            (student_t_quantile(p, 2.0) - two).abs() < 1e-9 * two.abs().max(1.0),
+            "nu 2, p {p}"
+        );
+    }
+}
+
+#[test]
+fn central_differences_use_a_step_of_a_thousandth_of_the_uncertainty() {
+    // y = x^3 at x = 1 with u = 1: the central difference with h = 1e-3 is 3 + h^2 = 3.000001;
+    // a step of the size of u would give 4.
+    let model = FnModel::new(1, 1, |x: &[f64], y: &mut [f64]| y[0] = x[0].powi(3));
+    let c = drillvision_uncertainty::gum::numerical_sensitivities(&model, &[1.0], &[1.0]);
+    assert!((c[0] - 3.000_001).abs() < 1e-9, "{}", c[0]);
+}
+
+#[test]
+fn a_singular_three_by_three_covariance_has_zero_columns_not_nan() {
+    // All ones: V = v v^T with v = (1, 1, 1): L = [[1, 0, 0], [1, 0, 0], [1, 0, 0]].
+    let g = CorrelatedNormals {
+        mean: vec![0.0; 3],
+        covariance: vec![1.0; 9],
+    };
+    assert_eq!(
+        g.cholesky().unwrap(),
+        vec![1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0]
+    );
+}
+
+#[test]
+fn a_correlated_group_of_scalar_normals_is_sampled_with_its_correlation() {
+    // Slots 0 and 2 (sd 1 and 2, r = -0.6) correlated, slot 1 rectangular, slot 3 a constant
+    // normal (sd 0) in the same group: the constant stays exactly its mean.
+    let set = InputSet {
+        entries: vec![
+            InputEntry::Scalar(Distribution::Normal { mean: 1.0, sd: 1.0 }),
+            InputEntry::Scalar(Distribution::Rectangular { a: 0.0, b: 1.0 }),
+            InputEntry::Scalar(Distribution::Normal {
+                mean: -2.0,
+                sd: 2.0,
+            }),
+            InputEntry::Scalar(Distribution::Normal { mean: 7.0, sd: 0.0 }),
+        ],
+        correlated: vec![NormalGroup {
+            slots: vec![0, 2, 3],
+            correlation: vec![1.0, -0.6, 0.0, -0.6, 1.0, 0.0, 0.0, 0.0, 1.0],
+        }],
+    };
+    let model = FnModel::new(4, 4, |x: &[f64], y: &mut [f64]| y.copy_from_slice(x));
+    let n = 40_000u64;
+    let total = std::sync::atomic::AtomicU64::new(0);
+    let s = MonteCarlo {
+        seed: 9,
+        threads: 2,
+    }
+    .simulate(&model, &set, 0..n, &|t| {
+        total.fetch_max(t, std::sync::atomic::Ordering::Relaxed);
+    })
+    .unwrap();
+    // The progress callback reaches the number of trials.
+    assert_eq!(total.load(std::sync::atomic::Ordering::Relaxed), n);
+    let (a, c, d) = (s.column(0), s.column(2), s.column(3));
+    assert!(d.iter().all(|v| *v == 7.0));
+    let nf = n as f64;
+    let (ma, mc) = (a.iter().sum::<f64>() / nf, c.iter().sum::<f64>() / nf);
+    assert!((ma - 1.0).abs() < 5.0 / nf.sqrt() && (mc + 2.0).abs() < 10.0 / nf.sqrt());
+    let cov = a
+        .iter()
+        .zip(&c)
+        .map(|(x, y)| (x - ma) * (y - mc))
+        .sum::<f64>()
+        / (nf - 1.0);
+    // cov = -0.6 * 1 * 2 = -1.2; se ~ sqrt((1 * 4 + 1.44) / n).
+    assert!((cov + 1.2).abs() < 5.0 * (5.44 / nf).sqrt(), "{cov}");
+}
+
+#[test]
+fn the_adaptive_procedure_stops_at_the_trial_limit_when_not_stable() {
+    // Six significant digits of u(y) need far more than 4500 trials: blocks of 1000 stop at
+    // four (a fifth would pass the limit), not converged.
+    let model = FnModel::new(1, 1, |x: &[f64], y: &mut [f64]| y[0] = x[0]);
+    let inputs = InputSet::independent([Distribution::Normal { mean: 0.0, sd: 1.0 }]);
+    let cfg = AdaptiveConfig {
+        block_size: Some(1000),
+        max_trials: 4500,
+        coverage: 0.9,
+        ..AdaptiveConfig::new(6)
+    };
+    let run = MonteCarlo {
+        seed: 1,
+        threads: 1,
+    }
+    .adaptive(&model, &inputs, &cfg, &|_| {})
+    .unwrap();
+    assert!(!run.converged);
+    assert_eq!(run.blocks, 4);
+}
+
+#[test]
+fn the_shortest_interval_takes_the_first_of_equally_short_ones() {
+    use drillvision_uncertainty::summary::{coverage_interval, IntervalKind};
+    // M = 10 equally spaced values, p = 0.5: q = 5, every [y_(r), y_(r+5)] has length 5; the
+    // first (r = 1) is [0, 5].
+    let v: Vec<f64> = (0..10).map(f64::from).collect();
+    let i = coverage_interval(&v, 0.5, IntervalKind::Shortest).unwrap();
+    assert_eq!((i.low, i.high), (0.0, 5.0));
+}
