@@ -34,6 +34,7 @@ pub mod detect;
 pub mod image;
 pub mod input_file;
 pub mod measure;
+pub mod optics;
 pub mod robot;
 pub mod sim;
 pub mod uncertainty;

@@ -97,7 +97,7 @@ fn iterative_measurement_on_rendered_frames_reaches_the_detector_accuracy() {
     // The non-iterative error is the weak-perspective scale error: the robot's z error puts
     // the workpiece p_t.z off the calibrated object distance, scaling the deviation by
     // z0 / (z0 + p_t.z).
-    let predicted = p_t.x.hypot(p_t.y) * p_t.z.abs() / (88.0 + p_t.z);
+    let predicted = p_t.x.hypot(p_t.y) * p_t.z.abs() / (cam.z0 + p_t.z);
     eprintln!(
         "predicted non-iterative error {predicted:.5} mm (workpiece {:.3} mm off focus)",
         p_t.z

@@ -199,7 +199,7 @@ fn non_iterative_error_grows_off_centre_as_the_magnification_says() {
         let mut camera = BlankCamera(1296, 966);
         let m = measure_once(&mut camera, &robot, &cal, &t_w_b, &mut locate).unwrap();
         let d = m.deviation_tcp.norm().value();
-        let predicted = true_dev * (88.0 / 89.0);
+        let predicted = true_dev * (c.z0 / (c.z0 + 1.0));
         assert!(
             (d - predicted).abs() < 1e-6,
             "offset {off}: {d} vs {predicted}"

@@ -82,11 +82,18 @@ struct Figures {
     r95: f64,
 }
 
+thread_local! {
+    /// README figures that differ from the run (reported together at the end).
+    static WRONG: std::cell::RefCell<Vec<String>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 fn near(got: f64, want: f64, half_digit: f64, what: &str) {
-    assert!(
-        (got - want).abs() <= half_digit + 1e-12,
-        "{what}: {got} vs README's {want}"
-    );
+    if (got - want).abs() > half_digit + 1e-12 {
+        WRONG.with(|w| {
+            w.borrow_mut()
+                .push(format!("{what}: {got} vs README's {want}"))
+        });
+    }
 }
 
 fn check(
@@ -130,8 +137,18 @@ fn check(
             var.sqrt(),
             u[axis]
         );
-        near(var.sqrt(), readme.observed_u[axis], 5e-5, "observed u");
-        near(u[axis], readme.model_u[axis], 5e-5, "model u");
+        near(
+            var.sqrt(),
+            readme.observed_u[axis],
+            5e-5,
+            &format!("{name} observed u {axis}"),
+        );
+        near(
+            u[axis],
+            readme.model_u[axis],
+            5e-5,
+            &format!("{name} model u {axis}"),
+        );
         assert!(
             (var - u[axis] * u[axis]).abs() <= 3.0 * se,
             "{name}, axis {axis}: observed variance {var:.3e} +- {se:.1e}, model {:.3e}",
@@ -158,8 +175,13 @@ fn check(
         100.0 * frac,
         100.0 * se
     );
-    near(100.0 * frac, readme.inside_percent, 0.05, "share inside");
-    near(r95, readme.r95, 5e-5, "r95");
+    near(
+        100.0 * frac,
+        readme.inside_percent,
+        0.05,
+        &format!("{name} share inside"),
+    );
+    near(r95, readme.r95, 5e-5, &format!("{name} r95"));
     assert!(
         (frac - 0.95).abs() <= 3.0 * se,
         "{name}: {frac} of the holes inside r95 = {r95} (+- {se})"
@@ -181,10 +203,10 @@ fn the_budget_predicts_the_simulated_cells_hole_errors_under_both_calibrations()
         CalibrationMethod::Direct,
         "camera-tcp",
         Figures {
-            observed_u: [0.0394, 0.0276],
+            observed_u: [0.0394, 0.0280],
             model_u: [0.0406, 0.0273],
-            inside_percent: 96.3,
-            r95: 0.0865,
+            inside_percent: 96.7,
+            r95: 0.0863,
         },
     );
     check(
@@ -192,10 +214,12 @@ fn the_budget_predicts_the_simulated_cells_hole_errors_under_both_calibrations()
         CalibrationMethod::Conventional,
         "camera-cs",
         Figures {
-            observed_u: [0.1261, 0.1398],
-            model_u: [0.1414, 0.1381],
-            inside_percent: 98.8,
-            r95: 0.3410,
+            observed_u: [0.3151, 0.3665],
+            model_u: [0.3585, 0.3572],
+            inside_percent: 97.5,
+            r95: 0.8753,
         },
     );
+    let wrong = WRONG.with(|w| w.borrow().clone());
+    assert!(wrong.is_empty(), "README figures:\n{}", wrong.join("\n"));
 }

@@ -76,13 +76,18 @@ fn sharing_the_session_widens_the_spread_of_the_mean_of_six() {
 fn the_readme_figures_of_the_joint_comparison() {
     let (budget, _) = Budget::load(PAPER).unwrap();
     let readme = [
-        (Sharing::Independent, 22.0, 2.4, [0.053, 0.125]),
-        (Sharing::Session, 22.4, 2.7, [0.052, 0.128]),
-        (Sharing::SessionAndShift, 28.6, 13.6, [0.041, 0.163]),
+        (Sharing::Independent, 24.6, 2.8, [0.054, 0.128]),
+        (Sharing::Session, 24.9, 3.2, [0.053, 0.131]),
+        (Sharing::SessionAndShift, 30.3, 14.8, [0.041, 0.167]),
     ];
-    for (s, mean_pct, min_pct, interval) in readme {
-        let j = compare(&budget, &TABLE1_DISTANCES, s, 100_000, 1).unwrap();
+    let got: Vec<_> = readme
+        .iter()
+        .map(|r| compare(&budget, &TABLE1_DISTANCES, r.0, 100_000, 1).unwrap())
+        .collect();
+    for ((s, ..), j) in readme.iter().zip(&got) {
         eprintln!("{s:?}: {j:?}");
+    }
+    for ((s, mean_pct, min_pct, interval), j) in readme.iter().zip(&got) {
         assert!(
             (100.0 * j.p_mean_at_least - mean_pct).abs() <= 0.05 + 1e-9,
             "{s:?}: {j:?}"
@@ -91,8 +96,8 @@ fn the_readme_figures_of_the_joint_comparison() {
             (100.0 * j.p_min_at_least - min_pct).abs() <= 0.05 + 1e-9,
             "{s:?}: {j:?}"
         );
-        for (got, want) in j.mean_interval.iter().zip(interval) {
-            assert!((got - want).abs() <= 5e-4 + 1e-12, "{s:?}: {j:?}");
+        for (g, w) in j.mean_interval.iter().zip(interval) {
+            assert!((g - w).abs() <= 5e-4 + 1e-12, "{s:?}: {j:?}");
         }
     }
 }

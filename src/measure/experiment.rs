@@ -97,7 +97,7 @@ pub struct ExperimentConfig {
     /// Conventional hand-eye: translation error of the estimated camera CS (1 sigma per axis), mm.
     /// Defaults 0.03 mm and 1.5 mrad: the order of robot-motion hand-eye methods with an
     /// industrial robot's motion errors (Strobl and Hirzinger 2008 report mrad-level rotation
-    /// errors); z = 88 mm turns 1.5 mrad into 0.13 mm of Abbe error.
+    /// errors); z = 236.6 mm (the paper's optics) turns 1.5 mrad into 0.35 mm of Abbe error.
     pub conventional_delta_sigma_mm: f64,
     /// Conventional hand-eye: rotation error of the estimated camera CS (1 sigma per axis), rad.
     pub conventional_eps_sigma_rad: f64,

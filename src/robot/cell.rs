@@ -31,8 +31,8 @@ pub struct TrueCamera {
 }
 
 impl TrueCamera {
-    /// The paper's camera: 1296 x 966 px, 28 mm x 21 mm field of view at z0 = 88 mm (18 degrees,
-    /// 35 mm lens), mounted beside the spindle so that the camera TCP is `(dx, -L + dy)` in `D`
+    /// The paper's camera ([`crate::optics::Optics::PAPER`]): 1296 x 966 px, 28 mm x 21 mm
+    /// field at the object distance of its 35 mm lens (z0 = 236.6 mm), mounted beside the spindle so that the camera TCP is `(dx, -L + dy)` in `D`
     /// with a rotation `gamma` about the optical axis and tilts `tilt_x`, `tilt_y` (rad).
     pub fn paper(l: f64, dx: f64, dy: f64, gamma: f64, tilt_x: f64, tilt_y: f64) -> Self {
         let rotation =
@@ -40,12 +40,13 @@ impl TrueCamera {
         let t_d_t = Pose::from_translation(SpacePoint::new(dx, -l + dy, 0.0))
             * rotation([0.0, 0.0, gamma])
             * rotation([tilt_x, tilt_y, 0.0]);
+        let optics = crate::optics::Optics::PAPER;
         Self {
-            kx: 0.0216,
-            ky: 0.02174,
-            z0: 88.0,
-            width: 1296,
-            height: 966,
+            kx: optics.kx_mm_per_px,
+            ky: optics.ky_mm_per_px,
+            z0: optics.object_distance_mm(),
+            width: optics.width_px,
+            height: optics.height_px,
             t_d_t,
         }
     }
