@@ -30,6 +30,8 @@
 pub mod atomic_file;
 pub mod calib;
 pub mod camera;
+#[cfg(feature = "console")]
+pub mod console;
 pub mod detect;
 pub mod image;
 pub mod input_file;

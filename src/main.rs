@@ -42,6 +42,8 @@ enum Command {
     Live(cli::live::LiveArgs),
     /// Run a simulated GigE Vision camera showing a reference hole (feature `aravis`).
     SimulateCamera(cli::simulate_camera::SimulateCameraArgs),
+    /// The operator console: calibration and measurement in a web browser (feature `console`).
+    Serve(cli::serve::ServeArgs),
 }
 
 /// Rust ignores SIGPIPE, so printing to a pipe whose reader has gone (`drillvision ... | head`)
@@ -73,6 +75,7 @@ fn run(command: Command) -> Result<ExitCode, cli::CliError> {
         Command::Capture(args) => cli::capture::run(args),
         Command::Live(args) => cli::live::run(args),
         Command::SimulateCamera(args) => cli::simulate_camera::run(args),
+        Command::Serve(args) => cli::serve::run(args),
     }
 }
 

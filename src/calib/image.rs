@@ -46,14 +46,15 @@ pub fn image_identity(label: &str, image: &GreyImage) -> ImageIdentity {
     }
 }
 
-/// Detects the board holes of `image` (full-image pixel centres, raster order).
-pub fn detect_board_holes(
+/// Detects the board holes of `image`: one detection per hole region (full-image pixels,
+/// raster order of the regions).
+pub fn detect_board_detections(
     image: &GreyImage,
     cfg: &ImageCalibrationConfig,
-) -> Result<Vec<PixelPoint>, CalibError> {
+) -> Result<Vec<detect::HoleDetection>, CalibError> {
     let regions = detect::find_hole_regions(image, &cfg.detector)
         .map_err(|e| CalibError::Image(format!("finding the board holes: {e}")))?;
-    let mut centres = Vec::with_capacity(regions.len());
+    let mut found = Vec::with_capacity(regions.len());
     for c in &regions {
         let d = detect::detect_in_region(image, c.region, cfg.detector_method, &cfg.detector)
             .map_err(|e| {
@@ -62,9 +63,20 @@ pub fn detect_board_holes(
                     c.approx_center.u, c.approx_center.v
                 ))
             })?;
-        centres.push(d.center);
+        found.push(d);
     }
-    Ok(centres)
+    Ok(found)
+}
+
+/// Detects the board holes of `image` (full-image pixel centres, raster order).
+pub fn detect_board_holes(
+    image: &GreyImage,
+    cfg: &ImageCalibrationConfig,
+) -> Result<Vec<PixelPoint>, CalibError> {
+    Ok(detect_board_detections(image, cfg)?
+        .iter()
+        .map(|d| d.center)
+        .collect())
 }
 
 /// Calibrates from one image of the board; `identity` names the image in the result.

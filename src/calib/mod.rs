@@ -19,7 +19,10 @@ pub use board::Board;
 pub use file::{BoardEstimator, Calibration, HoleResidual, ImageIdentity};
 pub use fit::{least_squares, CameraParameters, LeastSquaresFit};
 pub use grid::{order_grid, order_grid_in};
-pub use image::{calibrate_image, detect_board_holes, image_identity, ImageCalibrationConfig};
+pub use image::{
+    calibrate_image, detect_board_detections, detect_board_holes, image_identity,
+    ImageCalibrationConfig,
+};
 
 /// What went wrong in calibration (board file, hole grid, estimate, calibration file).
 #[non_exhaustive]

@@ -12,9 +12,8 @@
 //! positions (text, JSON, or `-o` CSV `id,name,x,y,z`, written atomically).
 
 use super::CliError;
-use drillvision::measure::compensate::{fit, parse_holes_csv, PlaneFrame, TransformModel};
+use drillvision::measure::compensate::{compensate_records, parse_holes_csv, TransformModel};
 use drillvision::measure::records::Records;
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -67,11 +66,6 @@ pub fn run(args: CompensateArgs) -> Result<ExitCode, CliError> {
         return Err(CliError::usage("--outlier-mm must be a positive number"));
     }
     let recs = Records::load(&args.records)?;
-    let mut last = BTreeMap::new();
-    for r in &recs.records {
-        last.insert(r.hole_id, r);
-    }
-    let refs: Vec<_> = last.values().collect();
     let text = drillvision::input_file::read_text_bounded(
         &args.holes,
         drillvision::input_file::DATA_LIMIT,
@@ -84,48 +78,21 @@ pub fn run(args: CompensateArgs) -> Result<ExitCode, CliError> {
             format!("{}:{e}", args.holes.display())
         })
     })?;
-    let nominal3: Vec<[f64; 3]> = refs.iter().map(|r| r.nominal.to_array()).collect();
-    let frame = PlaneFrame::fit(&nominal3)?;
-    let nominal: Vec<_> = nominal3.iter().map(|p| frame.to_plane(*p)).collect();
-    let measured: Vec<_> = refs
-        .iter()
-        .map(|r| frame.to_plane(r.measured_world()))
-        .collect();
     let model = match args.model {
         ModelArg::Rigid => TransformModel::Rigid,
         ModelArg::Similarity => TransformModel::Similarity,
         ModelArg::Affine => TransformModel::Affine,
     };
-    let comp = fit(&nominal, &measured, model, args.outlier_mm)?;
-    let corrected: Vec<[f64; 3]> = holes
-        .iter()
-        .map(|h| frame.move_in_plane(h.p, comp.correct(frame.to_plane(h.p))))
-        .collect();
+    let result = compensate_records(&recs, &holes, model, args.outlier_mm)?;
+    let comp = &result.compensation;
+    let refs = &result.references;
+    let corrected = &result.corrected;
     if let Some(out) = &args.output {
-        let mut csv = String::from("id,name,x_mm,y_mm,z_mm\n");
-        for (h, c) in holes.iter().zip(&corrected) {
-            csv.push_str(&format!("{},{},{},{},{}\n", h.id, h.name, c[0], c[1], c[2]));
-        }
-        drillvision::atomic_file::write(out, csv.as_bytes())
+        drillvision::atomic_file::write(out, result.to_csv().as_bytes())
             .map_err(|e| CliError::failed(format!("cannot write {}: {e}", out.display())))?;
     }
     match args.format {
-        Format::Json => {
-            let o = serde_json::json!({
-                "model": comp.model.name(),
-                "transform": comp.transform,
-                "plane_frame": frame,
-                "reference_holes": refs.iter().zip(&comp.residuals_mm).map(|(r, res)| serde_json::json!({
-                    "id": r.hole_id, "name": r.name, "residual_mm": res,
-                })).collect::<Vec<_>>(),
-                "rms_mm": comp.rms_mm,
-                "outliers": comp.outliers.iter().map(|&i| refs[i].hole_id).collect::<Vec<_>>(),
-                "holes": holes.iter().zip(&corrected).map(|(h, c)| serde_json::json!({
-                    "id": h.id, "name": h.name, "nominal_mm": h.p, "corrected_mm": c,
-                })).collect::<Vec<_>>(),
-            });
-            outln!("{o}");
-        }
+        Format::Json => outln!("{}", result.to_json()),
         Format::Text => {
             outln!(
                 "{} compensation from {} reference holes: rotation {:.4} mrad, translation \
@@ -137,23 +104,23 @@ pub fn run(args: CompensateArgs) -> Result<ExitCode, CliError> {
                 comp.transform.t[1],
                 comp.rms_mm
             );
-            for (r, res) in refs.iter().zip(&comp.residuals_mm) {
+            for ((id, name), res) in refs.iter().zip(&comp.residuals_mm) {
                 outln!(
                     "  reference {} ({}): residual ({:+.4}, {:+.4}) mm",
-                    r.hole_id,
-                    r.name,
+                    id,
+                    name,
                     res[0],
                     res[1]
                 );
             }
             if !comp.outliers.is_empty() {
-                let ids: Vec<u32> = comp.outliers.iter().map(|&i| refs[i].hole_id).collect();
+                let ids: Vec<u32> = comp.outliers.iter().map(|&i| refs[i].0).collect();
                 outln!(
                     "  OUTLIERS (residual > {} mm): holes {ids:?}: re-measure them",
                     args.outlier_mm
                 );
             }
-            for (h, c) in holes.iter().zip(&corrected) {
+            for (h, c) in holes.iter().zip(corrected) {
                 outln!(
                     "  {} {}: ({:.4}, {:.4}, {:.4}) -> ({:.4}, {:.4}, {:.4})",
                     h.id,

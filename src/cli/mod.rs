@@ -32,6 +32,7 @@ pub mod detect;
 pub mod experiment;
 pub mod live;
 pub mod measure;
+pub mod serve;
 pub mod simulate_camera;
 pub mod table1;
 pub mod verify_axis;

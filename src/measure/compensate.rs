@@ -350,6 +350,87 @@ impl PlaneFrame {
     }
 }
 
+/// The compensation of a records file: the last record of each hole id is a reference hole;
+/// its nominal and measured world positions are taken to the principal plane of the nominal
+/// positions ([`PlaneFrame`]), the transform is [`fit`] there, and every hole to drill is
+/// corrected in that plane.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordsCompensation {
+    /// The plane frame of the reference holes.
+    pub frame: PlaneFrame,
+    /// The fitted transform and its residuals (reference holes in `references` order).
+    pub compensation: Compensation,
+    /// The reference holes used: id and name, in increasing id order.
+    pub references: Vec<(u32, String)>,
+    /// The holes to drill, as given.
+    pub holes: Vec<HoleRow>,
+    /// Their corrected positions, world mm.
+    pub corrected: Vec<[f64; 3]>,
+}
+
+/// Compensates the holes to drill from the reference holes of a records file (see
+/// [`RecordsCompensation`]).
+pub fn compensate_records(
+    records: &super::records::Records,
+    holes: &[HoleRow],
+    model: TransformModel,
+    outlier_limit_mm: f64,
+) -> Result<RecordsCompensation, CompensateError> {
+    let mut last = std::collections::BTreeMap::new();
+    for r in &records.records {
+        last.insert(r.hole_id, r);
+    }
+    let refs: Vec<_> = last.values().collect();
+    let nominal3: Vec<[f64; 3]> = refs.iter().map(|r| r.nominal.to_array()).collect();
+    let frame = PlaneFrame::fit(&nominal3)?;
+    let nominal: Vec<_> = nominal3.iter().map(|p| frame.to_plane(*p)).collect();
+    let measured: Vec<_> = refs
+        .iter()
+        .map(|r| frame.to_plane(r.measured_world()))
+        .collect();
+    let compensation = fit(&nominal, &measured, model, outlier_limit_mm)?;
+    let corrected = holes
+        .iter()
+        .map(|h| frame.move_in_plane(h.p, compensation.correct(frame.to_plane(h.p))))
+        .collect();
+    Ok(RecordsCompensation {
+        frame,
+        compensation,
+        references: refs.iter().map(|r| (r.hole_id, r.name.clone())).collect(),
+        holes: holes.to_vec(),
+        corrected,
+    })
+}
+
+impl RecordsCompensation {
+    /// The corrected positions as CSV: a header `id,name,x_mm,y_mm,z_mm`, one line per hole.
+    pub fn to_csv(&self) -> String {
+        let mut csv = String::from("id,name,x_mm,y_mm,z_mm\n");
+        for (h, c) in self.holes.iter().zip(&self.corrected) {
+            csv.push_str(&format!("{},{},{},{},{}\n", h.id, h.name, c[0], c[1], c[2]));
+        }
+        csv
+    }
+
+    /// The JSON of `drillvision compensate --format json`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let comp = &self.compensation;
+        serde_json::json!({
+            "model": comp.model.name(),
+            "transform": comp.transform,
+            "plane_frame": self.frame,
+            "reference_holes": self.references.iter().zip(&comp.residuals_mm).map(|((id, name), res)| serde_json::json!({
+                "id": id, "name": name, "residual_mm": res,
+            })).collect::<Vec<_>>(),
+            "rms_mm": comp.rms_mm,
+            "outliers": comp.outliers.iter().map(|&i| self.references[i].0).collect::<Vec<_>>(),
+            "holes": self.holes.iter().zip(&self.corrected).map(|(h, c)| serde_json::json!({
+                "id": h.id, "name": h.name, "nominal_mm": h.p, "corrected_mm": c,
+            })).collect::<Vec<_>>(),
+        })
+    }
+}
+
 /// One hole to drill, from the holes CSV.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HoleRow {

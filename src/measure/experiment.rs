@@ -595,26 +595,13 @@ pub fn run(
                     tool_eps_z_rad: robot_cfg.targets[h].tool_eps_z.0,
                 });
                 if ci == 0 {
-                    recs.records.push(records::Record {
-                        hole_id: hole,
-                        name: format!("R{hole}"),
-                        nominal: records::Xyz::from_array(*nominal),
-                        deviation_tcp: records::Xy {
-                            x_mm: m.deviation_tcp.x,
-                            y_mm: m.deviation_tcp.y,
-                        },
-                        deviation_world: records::Xyz::from_array([
-                            m.hole_world[0] - nominal[0],
-                            m.hole_world[1] - nominal[1],
-                            m.hole_world[2] - nominal[2],
-                        ]),
-                        method: mode.name().to_string(),
-                        iterations: m.iterations as u32,
-                        residual_mm: m.residual_mm,
-                        calibration: c.identity(),
-                        timestamp: crate::calib::file::utc_now_rfc3339(),
-                        software_version: crate::SOFTWARE_VERSION.to_string(),
-                    });
+                    recs.records.push(records::Record::from_measurement(
+                        &m,
+                        hole,
+                        &format!("R{hole}"),
+                        *nominal,
+                        c,
+                    ));
                 }
             }
         }

@@ -116,6 +116,38 @@ pub struct Record {
 }
 
 impl Record {
+    /// The record of a measurement of the hole `hole_id` (`name`, nominal centre `nominal`
+    /// in world mm) made with `calibration`, stamped now: the deviation in the world frame is
+    /// the measured world position minus the nominal one.
+    pub fn from_measurement(
+        m: &super::Measurement,
+        hole_id: u32,
+        name: &str,
+        nominal: [f64; 3],
+        calibration: &crate::calib::Calibration,
+    ) -> Self {
+        Record {
+            hole_id,
+            name: name.to_string(),
+            nominal: Xyz::from_array(nominal),
+            deviation_tcp: Xy {
+                x_mm: m.deviation_tcp.x,
+                y_mm: m.deviation_tcp.y,
+            },
+            deviation_world: Xyz::from_array([
+                m.hole_world[0] - nominal[0],
+                m.hole_world[1] - nominal[1],
+                m.hole_world[2] - nominal[2],
+            ]),
+            method: m.mode.name().to_string(),
+            iterations: m.iterations as u32,
+            residual_mm: m.residual_mm,
+            calibration: calibration.identity(),
+            timestamp: crate::calib::file::utc_now_rfc3339(),
+            software_version: crate::SOFTWARE_VERSION.to_string(),
+        }
+    }
+
     /// The measured (actual) position of the hole, world frame: nominal + deviation.
     pub fn measured_world(&self) -> [f64; 3] {
         [
