@@ -581,8 +581,8 @@ impl Worker {
             .to_string();
             // Checks that need no hardware come first, so a refused job leaves no trace.
             if let Err(e) = self.precheck(&cmd) {
-                let _ = reply.send(Err(e));
                 self.done();
+                let _ = reply.send(Err(e));
                 return;
             }
             self.shared.update(|s| {
@@ -625,8 +625,9 @@ impl Worker {
         } else {
             let r = self.quick(cmd);
             self.refresh_robot();
-            let _ = reply.send(r);
+            // Free before answering: the page's next action may follow at once.
             self.done();
+            let _ = reply.send(r);
         }
     }
 
