@@ -683,9 +683,19 @@ impl Worker {
         let v: Vec<Value> = recs
             .iter()
             .map(|r| {
-                let mut v = serde_json::to_value(r).unwrap_or(Value::Null);
-                v["measured_world_mm"] = json!(r.measured_world());
-                v
+                json!({
+                    "id": r.hole_id,
+                    "name": r.name,
+                    "nominal_mm": r.nominal.to_array(),
+                    "deviation_tcp_mm": [r.deviation_tcp.x_mm, r.deviation_tcp.y_mm],
+                    "deviation_world_mm": r.deviation_world.to_array(),
+                    "measured_world_mm": r.measured_world(),
+                    "method": r.method,
+                    "iterations": r.iterations,
+                    "residual_mm": r.residual_mm,
+                    "calibration": r.calibration,
+                    "timestamp": r.timestamp,
+                })
             })
             .collect();
         self.shared.update(|s| {

@@ -248,7 +248,7 @@ function render() {
     $("result").dataset.deviation = m.deviation_tcp_mm.map((v) => v.toFixed(4)).join(",");
   }
   table($("records"), ["#", "id", "name", "method", "images", "dev. TCP x", "dev. TCP y", "dev. world x", "dev. world y", "dev. world z", "time"],
-    s.records.map((r, i) => [i + 1, r["@id"], r["@name"], r.method, r.iterations, sgn(r.deviation_tcp.x_mm, 4), sgn(r.deviation_tcp.y_mm, 4), sgn(r.deviation_world.x_mm, 4), sgn(r.deviation_world.y_mm, 4), sgn(r.deviation_world.z_mm, 4), r.timestamp]));
+    s.records.map((r, i) => [i + 1, r.id, r.name, r.method, r.iterations, sgn(r.deviation_tcp_mm[0], 4), sgn(r.deviation_tcp_mm[1], 4), sgn(r.deviation_world_mm[0], 4), sgn(r.deviation_world_mm[1], 4), sgn(r.deviation_world_mm[2], 4), r.timestamp]));
   $("records").dataset.count = s.records.length;
   const cp = s.compensation;
   if (cp) {
