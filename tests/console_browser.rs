@@ -5,7 +5,8 @@
 //! rate and latency as the page measures them.
 //!
 //! Needs Debian's `chromium` and `chromium-driver` (`.ci/run` installs them); skips with a
-//! message when they are absent. The WebDriver client is the few JSON requests below over the
+//! message when they are absent. A release test (`.ci/run`'s release step):
+//! `cargo test --release --test console_browser -- --include-ignored --nocapture`. The WebDriver client is the few JSON requests below over the
 //! tests' own HTTP client: no WebDriver crate. Screenshots go to
 //! `$CARGO_TARGET_TMPDIR/console-screenshots/`, and to `docs/` with
 //! `DRILLVISION_SCREENSHOTS=docs`.
@@ -76,7 +77,10 @@ impl Driver {
                     break;
                 }
             }
-            assert!(t0.elapsed() < Duration::from_secs(30), "chromedriver not ready");
+            assert!(
+                t0.elapsed() < Duration::from_secs(30),
+                "chromedriver not ready"
+            );
             std::thread::sleep(Duration::from_millis(100));
         }
         let caps = json!({ "capabilities": { "alwaysMatch": {
@@ -90,10 +94,7 @@ impl Driver {
         }}});
         let r = raw(addr, "POST", "/session", Some(&caps));
         assert_eq!(r.status, 200, "new session: {}", r.text());
-        let session = r.json()["value"]["sessionId"]
-            .as_str()
-            .unwrap()
-            .to_string();
+        let session = r.json()["value"]["sessionId"].as_str().unwrap().to_string();
         Driver {
             child,
             addr,
@@ -235,6 +236,7 @@ fn job_state(d: &Driver) -> String {
 }
 
 #[test]
+#[ignore = "release: headless Chromium, about 15 s in a debug build (.ci/run's release step)"]
 fn calibrate_and_measure_in_headless_chromium() {
     let (Some(driver), Some(chromium)) = (
         find(&["chromedriver", "/usr/bin/chromedriver"]),
@@ -246,6 +248,7 @@ fn calibrate_and_measure_in_headless_chromium() {
         );
         return;
     };
+    // The realistic images of the simulated cell (noise, blur, texture, falloff).
     let c = TestConsole::start_with(None, |cell| {
         cell.imaging = drillvision::console::cell::SimImaging::Realistic
     });
@@ -274,8 +277,14 @@ fn calibrate_and_measure_in_headless_chromium() {
             .and_then(|v| v.trim().parse().ok())
             .unwrap_or_else(|| panic!("{name} not on the page: {params}"))
     };
-    assert!((value("k_x (mm/px)") / 0.0216 - 1.0).abs() < 2e-4, "{params}");
-    assert!((value("k_y (mm/px)") / 0.02174 - 1.0).abs() < 2e-4, "{params}");
+    assert!(
+        (value("k_x (mm/px)") / 0.0216 - 1.0).abs() < 2e-4,
+        "{params}"
+    );
+    assert!(
+        (value("k_y (mm/px)") / 0.02174 - 1.0).abs() < 2e-4,
+        "{params}"
+    );
     assert_eq!(
         d.script("return document.querySelectorAll('#cal-holes tr').length;"),
         10,
@@ -307,7 +316,10 @@ fn calibrate_and_measure_in_headless_chromium() {
     assert!(result.contains("iterative"), "{result}");
     assert!(result.contains("recorded yes"), "{result}");
     let records = d.text("#records");
-    assert!(records.contains("R1") && records.contains("iterative"), "{records}");
+    assert!(
+        records.contains("R1") && records.contains("iterative"),
+        "{records}"
+    );
     // The page shows the deviation that the console measured and recorded.
     let shown = d.script("return document.getElementById('result').dataset.deviation;");
     let s = c.claim_or_watch();
@@ -318,10 +330,9 @@ fn calibrate_and_measure_in_headless_chromium() {
         m["deviation_tcp_mm"][1].as_f64().unwrap()
     );
     assert_eq!(shown, expected.as_str());
-    let recs = drillvision::measure::records::Records::load(
-        c.dir.path().join("console-data/records.xml"),
-    )
-    .unwrap();
+    let recs =
+        drillvision::measure::records::Records::load(c.dir.path().join("console-data/records.xml"))
+            .unwrap();
     assert_eq!(recs.records.len(), 1);
     assert!(
         records.contains(&format!("{:+.4}", recs.records[0].deviation_tcp.x_mm)),
@@ -329,7 +340,10 @@ fn calibrate_and_measure_in_headless_chromium() {
     );
     // Each image of the measurement is a row of the iterations table.
     let rows = d.script("return document.querySelectorAll('#steps tr').length;");
-    assert!(rows.as_u64().unwrap() >= 3, "header and at least two images: {rows}");
+    assert!(
+        rows.as_u64().unwrap() >= 3,
+        "header and at least two images: {rows}"
+    );
     std::thread::sleep(Duration::from_millis(1500));
     let fps = d.script("return document.body.dataset.fps;");
     let latency = d.script("return document.body.dataset.latency;");

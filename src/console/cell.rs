@@ -286,7 +286,12 @@ impl CellFile {
 
     /// The TOML text.
     pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).unwrap_or_default()
+        format!(
+            "# drillvision cell file: frames of the cell, data files, measurement settings.\n\
+             # Poses: position in mm, rotation vector in rad. Relative paths are relative to\n\
+             # this file's folder.\n{}",
+            toml::to_string(self).unwrap_or_default()
+        )
     }
 
     /// Reads a cell file (bounded read).

@@ -311,6 +311,13 @@ async function loadCell() {
   const v = await r.json();
   if (!r.ok) { say(v.error); return; }
   if (document.activeElement !== $("cell-toml")) $("cell-toml").value = v.toml;
+  const fr = v.cell.frames;
+  const row = (name, p) => [name, p.position_mm.map((x) => fmt(x, 3)).join(", "), p.rotation_rad.map((x) => fmt(x, 5)).join(", ")];
+  table($("frames-table"), ["frame", "position (mm)", "rotation vector (rad)"], [
+    ["world W", "0, 0, 0", "0, 0, 0"],
+    row("robot base B in W", fr.robot_base_in_world),
+    row("drill TCP D on the flange", fr.drill_tcp_in_flange),
+  ]);
   $("cell-path").textContent = v.path ? "File: " + v.path : "Built-in simulated cell (Save writes cell.toml in the console's folder).";
 }
 
@@ -320,7 +327,7 @@ async function cellAction(save) {
     $("cell-result").textContent = save ? "saved: " + v.saved : "valid";
     say(save ? "cell file saved" : "cell file valid", true);
   } catch (e) {
-    $("cell-result").textContent = e.message;
+    $("cell-result").textContent = "refused: " + e.message;
   }
 }
 
