@@ -94,8 +94,10 @@ fn main() {
         .map(|s| s.parse().expect("SECONDS"))
         .unwrap_or(10.0);
     let dir = tempfile::tempdir().unwrap();
-    let mut cell = CellFile::default();
-    cell.imaging = SimImaging::Realistic;
+    let mut cell = CellFile {
+        imaging: SimImaging::Realistic,
+        ..CellFile::default()
+    };
     cell.files.data_dir = dir.path().join("data");
     cell.files.calibration = dir.path().join("data/calibration.json");
     cell.files.records = dir.path().join("data/records.xml");

@@ -977,7 +977,7 @@ impl Worker {
         let limit = self.cell.measurement.max_approach_mm;
         //= spec/console.md#robot-motion
         //# An approach move longer than the cell's `max_approach_mm` MUST NOT be commanded.
-        if !(dist <= limit) {
+        if dist.is_nan() || dist > limit {
             return Err(format!(
                 "approach of {dist:.1} mm exceeds measurement.max_approach_mm = {limit} mm; \
                  not commanded (move the robot closer with the pendant)"
@@ -1184,10 +1184,7 @@ impl Worker {
 
     fn start_budget(&mut self, trials: u64) {
         let shared = self.shared.clone();
-        let path = match &self.cell.files.budget {
-            Some(p) => Some(self.path(p)),
-            None => None,
-        };
+        let path = self.cell.files.budget.as_ref().map(|p| self.path(p));
         let dir = self.path(&self.cell.files.data_dir.clone()).join("budget");
         std::thread::spawn(move || {
             let r = run_budget(&shared, path.as_deref(), &dir, trials);

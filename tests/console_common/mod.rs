@@ -45,8 +45,10 @@ impl TestConsole {
     /// As [`start`], with the cell file changed by `edit` first.
     pub fn start_with(token: Option<&str>, edit: impl FnOnce(&mut CellFile)) -> Self {
         let dir = tempfile::tempdir().unwrap();
-        let mut cell = CellFile::default();
-        cell.imaging = SimImaging::Ideal;
+        let mut cell = CellFile {
+            imaging: SimImaging::Ideal,
+            ..CellFile::default()
+        };
         edit(&mut cell);
         let path = dir.path().join("cell.toml");
         cell.save(&path).unwrap();
