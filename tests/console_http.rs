@@ -475,6 +475,11 @@ fn cross_site_requests_and_foreign_hosts_are_refused() {
 //# nothing.
 #[test]
 fn one_session_controls_the_others_watch() {
+    // README: "control is free again 10 s after the controlling page is closed".
+    assert_eq!(
+        drillvision::console::http::CONTROL_LEASE,
+        Duration::from_secs(10)
+    );
     let c = TestConsole::start(None);
     let s = c.claim();
     assert_eq!(c.post("/api/session", "{}", &[]).status, 409);
@@ -549,4 +554,45 @@ fn robot_moves_need_confirmation_and_stay_within_the_limits() {
         "{j}"
     );
     assert_eq!(c.state(&s)["robot_pose"], pose0, "not moved");
+}
+
+/// `drillvision serve` as a user starts it: it prints the address to open and serves the page;
+/// a token that is too short is a usage error.
+#[test]
+fn the_serve_command_prints_its_address_and_serves() {
+    use std::io::BufRead;
+    let dir = tempfile::tempdir().unwrap();
+    let exe = env!("CARGO_BIN_EXE_drillvision");
+    let out = std::process::Command::new(exe)
+        .args(["serve", "--address", "127.0.0.1:0", "--token", "short"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--token"));
+    let mut child = std::process::Command::new(exe)
+        .args(["serve", "--address", "127.0.0.1:0"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap_or_else(|| panic!("no address in {line:?}"))
+        .to_string();
+    let addr: std::net::SocketAddr = url
+        .trim_start_matches("http://")
+        .trim_end_matches('/')
+        .parse()
+        .unwrap();
+    let r = request(addr, "GET", "/", &[("Host".into(), addr.to_string())], None);
+    let _ = child.kill();
+    let _ = child.wait();
+    assert_eq!(r.status, 200);
+    assert!(r.text().contains("drillvision"));
 }
