@@ -44,6 +44,8 @@ enum Command {
     SimulateCamera(cli::simulate_camera::SimulateCameraArgs),
     /// The operator console: calibration and measurement in a web browser (feature `console`).
     Serve(cli::serve::ServeArgs),
+    /// Run a simulated KUKA controller serving KUKAVARPROXY's protocol on loopback.
+    SimulateRobot(cli::simulate_robot::SimulateRobotArgs),
 }
 
 /// Rust ignores SIGPIPE, so printing to a pipe whose reader has gone (`drillvision ... | head`)
@@ -76,6 +78,7 @@ fn run(command: Command) -> Result<ExitCode, cli::CliError> {
         Command::Live(args) => cli::live::run(args),
         Command::SimulateCamera(args) => cli::simulate_camera::run(args),
         Command::Serve(args) => cli::serve::run(args),
+        Command::SimulateRobot(args) => cli::simulate_robot::run(args),
     }
 }
 

@@ -1,0 +1,307 @@
+//! The engine's smaller parts against hand-computed values: the coverage ellipse's outline and
+//! the 2x2 eigen-decomposition, the bivariate summary, the covariance of correlated inputs, the
+//! Cholesky factor of a singular covariance, shard ranges, the numerical tolerance of JCGM 101
+//! 7.9.2, the adaptive procedure's settings and the GUM framework's fallback to numerical
+//! sensitivities. (Mutation testing found these unread: spec/mutants.md.)
+
+use drillvision_uncertainty::bivariate::{eigen_2x2, summarise_xy, CoverageEllipse};
+use drillvision_uncertainty::gum::{gum_framework, SensitivitySource};
+use drillvision_uncertainty::montecarlo::{
+    numerical_tolerance, shard_range, AdaptiveConfig, CHUNK,
+};
+use drillvision_uncertainty::{
+    CorrelatedNormals, Distribution, FnModel, InputEntry, InputSet, Model, MonteCarlo, NormalGroup,
+};
+
+#[test]
+fn eigen_decomposition_of_a_symmetric_2x2_matrix() {
+    // [[4, 1], [1, 2]]: eigenvalues 3 +- sqrt(2); the first eigenvector's angle is
+    // atan2(2 b, a - d) / 2 = atan2(2, 2) / 2 = pi / 8 (hand-computed).
+    let (l1, l2, angle) = eigen_2x2([[4.0, 1.0], [1.0, 2.0]]);
+    assert!((l1 - (3.0 + 2f64.sqrt())).abs() < 1e-12);
+    assert!((l2 - (3.0 - 2f64.sqrt())).abs() < 1e-12);
+    assert!((angle - std::f64::consts::PI / 8.0).abs() < 1e-12);
+}
+
+#[test]
+fn the_outline_lies_on_the_ellipse_of_the_covariance_and_closes() {
+    // Every outline point x satisfies (x - c)^T U^-1 (x - c) = k_p^2 (U^-1 by hand).
+    let u = [[4.0, 1.0], [1.0, 2.0]];
+    let det = 4.0 * 2.0 - 1.0;
+    let inv = [[2.0 / det, -1.0 / det], [-1.0 / det, 4.0 / det]];
+    let (c, k) = ([10.0, -3.0], 2.4477);
+    let e = CoverageEllipse::new(c, u, k, 0.95);
+    let pts = e.outline(36);
+    assert_eq!(pts.len(), 37);
+    for p in &pts {
+        let d = [p[0] - c[0], p[1] - c[1]];
+        let q = d[0] * (inv[0][0] * d[0] + inv[0][1] * d[1])
+            + d[1] * (inv[1][0] * d[0] + inv[1][1] * d[1]);
+        assert!((q - k * k).abs() < 1e-9, "{p:?}: {q}");
+    }
+    assert!((pts[0][0] - pts[36][0]).abs() < 1e-12 && (pts[0][1] - pts[36][1]).abs() < 1e-12);
+    // The points go round: a quarter of the way is not the start.
+    assert!((pts[9][0] - pts[0][0]).hypot(pts[9][1] - pts[0][1]) > 1.0);
+}
+
+#[test]
+fn the_bivariate_summary_of_a_small_hand_computed_sample() {
+    // 25 points: x = i mod 5 - 2, y = x + (i div 5 - 2), i = 0..25; means 0 and 0,
+    // var(x) = sum of x^2 over (M - 1) = 5 * 10 / 24, var(y) = 2 var(x), cov = var(x),
+    // correlation 1 / sqrt(2).
+    let x: Vec<f64> = (0..25).map(|i| (i % 5) as f64 - 2.0 + 1.5).collect();
+    let y: Vec<f64> = (0..25)
+        .map(|i| (i % 5) as f64 - 2.0 + (i / 5) as f64 - 2.0 - 0.5)
+        .collect();
+    let s = summarise_xy(&x, &y, 0.9, Some(3.0)).unwrap();
+    assert_eq!(s.trials, 25);
+    assert!((s.estimate[0] - 1.5).abs() < 1e-12 && (s.estimate[1] + 0.5).abs() < 1e-12);
+    let vx = 50.0 / 24.0;
+    assert!((s.covariance[0][0] - vx).abs() < 1e-12);
+    assert!((s.covariance[1][1] - 2.0 * vx).abs() < 1e-12);
+    assert!((s.covariance[0][1] - vx).abs() < 1e-12);
+    assert!((s.correlation - 0.5f64.sqrt()).abs() < 1e-12);
+    // Within 3 of the origin: count by hand-rule (x^2 + y^2 <= 9).
+    let inside = x
+        .iter()
+        .zip(&y)
+        .filter(|(a, b)| a.hypot(**b) <= 3.0)
+        .count();
+    assert!((s.within_tolerance.unwrap() - inside as f64 / 25.0).abs() < 1e-12);
+    assert!(inside > 0 && inside < 25);
+}
+
+#[test]
+fn a_coverage_region_needs_more_trials_than_one_over_one_minus_p() {
+    // p = 0.95: at least ceil(1 / 0.05) + 1 = 21 pairs.
+    let v: Vec<f64> = (0..20).map(f64::from).collect();
+    assert!(summarise_xy(&v, &v, 0.95, None).is_err());
+    let w: Vec<f64> = (0..21).map(f64::from).collect();
+    assert!(summarise_xy(&w, &w, 0.95, None).is_ok());
+}
+
+#[test]
+fn a_zero_standard_deviation_is_a_constant_not_an_error() {
+    assert!(Distribution::Normal { mean: 1.0, sd: 0.0 }
+        .validate()
+        .is_ok());
+    assert!(Distribution::Normal {
+        mean: 1.0,
+        sd: -1e-9
+    }
+    .validate()
+    .is_err());
+}
+
+#[test]
+fn a_perfectly_correlated_pair_has_a_singular_cholesky_factor_with_a_zero_column() {
+    // V = [[1, 1], [1, 1]]: L = [[1, 0], [1, 0]] (the second pivot is exactly zero).
+    let g = CorrelatedNormals {
+        mean: vec![0.0, 0.0],
+        covariance: vec![1.0, 1.0, 1.0, 1.0],
+    };
+    let l = g.cholesky().unwrap();
+    assert_eq!(l, vec![1.0, 0.0, 1.0, 0.0]);
+    // Slightly indefinite beyond the rounding slack: refused.
+    let bad = CorrelatedNormals {
+        mean: vec![0.0, 0.0],
+        covariance: vec![1.0, 1.01, 1.01, 1.0],
+    };
+    assert!(bad.cholesky().is_err());
+}
+
+#[test]
+fn the_covariance_of_correlated_scalar_inputs_is_r_times_both_standard_deviations() {
+    // sd 2 and 3 with r = 0.5: cov = 0.5 * 2 * 3 = 3 (and 4, 9 on the diagonal).
+    let set = InputSet {
+        entries: vec![
+            InputEntry::Scalar(Distribution::Normal { mean: 0.0, sd: 2.0 }),
+            InputEntry::Scalar(Distribution::Rectangular { a: -1.0, b: 1.0 }),
+            InputEntry::Scalar(Distribution::Normal { mean: 5.0, sd: 3.0 }),
+        ],
+        correlated: vec![NormalGroup {
+            slots: vec![0, 2],
+            correlation: vec![1.0, 0.5, 0.5, 1.0],
+        }],
+    };
+    let u = set.covariance();
+    assert_eq!(u.len(), 9);
+    assert!((u[0] - 4.0).abs() < 1e-12 && (u[8] - 9.0).abs() < 1e-12);
+    assert!((u[2] - 3.0).abs() < 1e-12 && (u[6] - 3.0).abs() < 1e-12);
+    // The rectangular input on [-1, 1]: variance 1/3, uncorrelated.
+    assert!((u[4] - 1.0 / 3.0).abs() < 1e-12);
+    assert_eq!((u[1], u[3], u[5], u[7]), (0.0, 0.0, 0.0, 0.0));
+}
+
+#[test]
+fn shard_ranges_are_whole_chunks_covering_every_trial_once() {
+    // 10 chunks and a partial one over 3 shards: chunk boundaries 0, 3, 7, 11 (floor of
+    // 11 i / 3), the last range cut at the number of trials.
+    let trials = 10 * CHUNK + 5;
+    let r: Vec<_> = (0..3).map(|i| shard_range(trials, i, 3).unwrap()).collect();
+    assert_eq!(r[0], 0..3 * CHUNK);
+    assert_eq!(r[1], 3 * CHUNK..7 * CHUNK);
+    assert_eq!(r[2], 7 * CHUNK..trials);
+    assert!(shard_range(trials, 3, 3).is_err());
+    assert!(shard_range(trials, 0, 0).is_err());
+    assert_eq!(shard_range(100, 0, 1).unwrap(), 0..100);
+}
+
+#[test]
+fn the_numerical_tolerance_of_jcgm_101_7_9_2() {
+    // JCGM 101 7.9.2, example: u(y) = 0.0237 with two significant digits is 24 x 10^-3, so
+    // delta = 0.5 x 10^-3. With one digit: 2 x 10^-2, delta = 0.005.
+    assert!((numerical_tolerance(0.0237, 2) - 0.0005).abs() < 1e-15);
+    assert!((numerical_tolerance(0.0237, 1) - 0.005).abs() < 1e-15);
+    // 9.96 with one digit rounds up to 10 = 1 x 10^1: delta = 5.
+    assert!((numerical_tolerance(9.96, 1) - 5.0).abs() < 1e-12);
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert_eq!(numerical_tolerance(bad, 2), 0.0, "{bad}");
+    }
+}
+
+#[test]
+fn the_adaptive_procedure_refuses_a_coverage_of_one() {
+    let model = FnModel::new(1, 1, |x: &[f64], y: &mut [f64]| y[0] = x[0]);
+    let inputs = InputSet::independent([Distribution::Normal { mean: 0.0, sd: 1.0 }]);
+    let mc = MonteCarlo {
+        seed: 1,
+        threads: 1,
+    };
+    for p in [1.0, 0.0, f64::NAN] {
+        let cfg = AdaptiveConfig {
+            coverage: p,
+            ..AdaptiveConfig::new(1)
+        };
+        assert!(mc.adaptive(&model, &inputs, &cfg, &|_| {}).is_err(), "{p}");
+    }
+}
+
+#[test]
+fn a_model_without_analytic_sensitivities_gets_central_differences() {
+    // y = 3 x1 - 5 x2 with u(x1) = 2, u(x2) = 1: u(y) = sqrt(36 + 25) (GUM 5.1.2).
+    let model = FnModel::new(2, 1, |x: &[f64], y: &mut [f64]| {
+        y[0] = 3.0 * x[0] - 5.0 * x[1]
+    });
+    assert!(model.sensitivities(&[0.0, 0.0]).is_none());
+    let inputs = InputSet::independent([
+        Distribution::Normal { mean: 1.0, sd: 2.0 },
+        Distribution::Normal { mean: 2.0, sd: 1.0 },
+    ]);
+    let r = gum_framework(&model, &inputs, 0.95).unwrap();
+    assert!(matches!(r.sensitivity_source, SensitivitySource::Numerical));
+    assert!((r.sensitivities[0] - 3.0).abs() < 1e-9 && (r.sensitivities[1] + 5.0).abs() < 1e-9);
+    assert!((r.standard_uncertainty[0] - 61f64.sqrt()).abs() < 1e-9);
+    assert!((r.estimate[0] - (3.0 - 10.0)).abs() < 1e-12);
+}
+
+#[test]
+fn the_curvilinear_trapezoids_standard_deviation_of_jcgm_101_6_4_3_3() {
+    // a = -1, b = 1, d = 0.3: V = (b - a)^2 / 12 + d^2 / 9 = 1/3 + 0.01 (JCGM 101 6.4.3.3).
+    let sd = Distribution::CurvilinearTrapezoid {
+        a: -1.0,
+        b: 1.0,
+        d: 0.3,
+    }
+    .standard_deviation();
+    assert!((sd - (1.0f64 / 3.0 + 0.01).sqrt()).abs() < 1e-15);
+}
+
+#[test]
+fn correlated_normals_are_sampled_with_their_means_and_covariance() {
+    // N((10, -5), [[4, 3], [3, 9]]) (r = 0.5): 40000 draws; the sample means and covariance
+    // within five standard errors (se of a covariance ~ sqrt((s11 s22 + s12^2) / n)).
+    let set = InputSet {
+        entries: vec![InputEntry::Joint(CorrelatedNormals::from_correlation(
+            vec![10.0, -5.0],
+            &[2.0, 3.0],
+            &[1.0, 0.5, 0.5, 1.0],
+        ))],
+        correlated: vec![],
+    };
+    let model = FnModel::new(2, 2, |x: &[f64], y: &mut [f64]| y.copy_from_slice(x));
+    let n = 40_000u64;
+    let s = MonteCarlo {
+        seed: 3,
+        threads: 1,
+    }
+    .simulate(&model, &set, 0..n, &|_| {})
+    .unwrap();
+    let (a, b) = (s.column(0), s.column(1));
+    let nf = n as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / nf, b.iter().sum::<f64>() / nf);
+    assert!((ma - 10.0).abs() < 5.0 * 2.0 / nf.sqrt(), "{ma}");
+    assert!((mb + 5.0).abs() < 5.0 * 3.0 / nf.sqrt(), "{mb}");
+    let cov = |p: &[f64], mp: f64, q: &[f64], mq: f64| {
+        p.iter()
+            .zip(q)
+            .map(|(x, y)| (x - mp) * (y - mq))
+            .sum::<f64>()
+            / (nf - 1.0)
+    };
+    let se = |v: f64| 5.0 * (v / nf).sqrt();
+    assert!((cov(&a, ma, &a, ma) - 4.0).abs() < se(2.0 * 16.0), "var a");
+    assert!((cov(&b, mb, &b, mb) - 9.0).abs() < se(2.0 * 81.0), "var b");
+    assert!((cov(&a, ma, &b, mb) - 3.0).abs() < se(36.0 + 9.0), "cov");
+    // Trials 100..110 of column 1 are the same values as the column.
+    assert_eq!(s.column_range(1, 100..110), b[100..110].to_vec());
+}
+
+#[test]
+fn budget_rows_of_the_second_output_use_its_own_sensitivities() {
+    // y1 = x1 + x2, y2 = 2 x1 - 3 x2; u(x1) = 1, u(x2) = 2: the rows of y2 have contributions
+    // |2 * 1| = 2 and |-3 * 2| = 6, shares 4/40 and 36/40.
+    let model = FnModel::new(2, 2, |x: &[f64], y: &mut [f64]| {
+        y[0] = x[0] + x[1];
+        y[1] = 2.0 * x[0] - 3.0 * x[1];
+    });
+    let inputs = InputSet::independent([
+        Distribution::Normal { mean: 0.0, sd: 1.0 },
+        Distribution::Normal { mean: 0.0, sd: 2.0 },
+    ]);
+    let guf = gum_framework(&model, &inputs, 0.95).unwrap();
+    let names = vec!["a".to_string(), "b".to_string()];
+    let units = vec!["mm".to_string(), "mm".to_string()];
+    let rows = drillvision_uncertainty::gum::budget_rows(&guf, &inputs, &names, &units, 1);
+    assert_eq!(rows.len(), 2);
+    assert!((rows[0].sensitivity - 2.0).abs() < 1e-9 && (rows[1].sensitivity + 3.0).abs() < 1e-9);
+    assert!((rows[0].contribution - 2.0).abs() < 1e-9 && (rows[1].contribution - 6.0).abs() < 1e-9);
+    assert!((rows[0].share - 0.1).abs() < 1e-9 && (rows[1].share - 0.9).abs() < 1e-9);
+    let first = drillvision_uncertainty::gum::budget_rows(&guf, &inputs, &names, &units, 0);
+    assert!((first[1].contribution - 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn the_adaptive_procedure_stops_at_two_blocks_for_a_constant_output() {
+    // A constant output has u(y) = 0, tolerance 0 and block spreads 0: stable at once.
+    let model = FnModel::new(1, 1, |_: &[f64], y: &mut [f64]| y[0] = 2.5);
+    let inputs = InputSet::independent([Distribution::Normal { mean: 0.0, sd: 1.0 }]);
+    let cfg = AdaptiveConfig {
+        block_size: Some(1000),
+        max_trials: 100_000,
+        ..AdaptiveConfig::new(2)
+    };
+    let run = MonteCarlo {
+        seed: 1,
+        threads: 1,
+    }
+    .adaptive(&model, &inputs, &cfg, &|_| {})
+    .unwrap();
+    assert!(run.converged);
+    assert_eq!(run.blocks, 2);
+}
+
+#[test]
+fn a_correlation_group_naming_a_slot_beyond_the_inputs_is_ignored_by_the_covariance() {
+    let set = InputSet {
+        entries: vec![InputEntry::Scalar(Distribution::Normal {
+            mean: 0.0,
+            sd: 1.0,
+        })],
+        correlated: vec![NormalGroup {
+            slots: vec![0, 1],
+            correlation: vec![1.0, 0.5, 0.5, 1.0],
+        }],
+    };
+    assert_eq!(set.covariance(), vec![1.0]);
+}
