@@ -596,3 +596,40 @@ fn the_serve_command_prints_its_address_and_serves() {
     assert_eq!(r.status, 200);
     assert!(r.text().contains("drillvision"));
 }
+
+/// The console over the real robot protocol: the simulated cell's robot behind a simulated
+/// KRC on loopback, driven over KUKAVARPROXY by the KUKA link. The iterative measurement of
+/// hole R1 converges and is recorded, and agrees with the same cell driven directly.
+#[test]
+fn the_console_measures_over_kukavarproxy() {
+    use drillvision::console::cell::RobotSettings;
+    let measure = |c: &TestConsole| -> Value {
+        let s = c.claim();
+        c.act(&s, "/api/view", r#"{"view": "board"}"#);
+        c.run_job(&s, "/api/calibrate", "{}");
+        c.run_job(
+            &s,
+            "/api/measure",
+            r#"{"mode": "iterative", "record": true, "confirm": true}"#,
+        );
+        c.state(&s)
+    };
+    let link = TestConsole::start_with(None, |cell| {
+        cell.robot = RobotSettings::SimulatedKukavarproxy { seed: 1 }
+    });
+    let over = measure(&link);
+    assert!(
+        over["hardware"].as_str().unwrap().contains("KUKAVARPROXY"),
+        "{}",
+        over["hardware"]
+    );
+    assert_eq!(over["measurement"]["recorded"], true);
+    assert!(f(&over["measurement"]["residual_mm"]) <= 0.025);
+    assert_eq!(over["records"].as_array().unwrap().len(), 1);
+    let direct = measure(&TestConsole::start(None));
+    for k in 0..2 {
+        let a = f(&over["measurement"]["deviation_tcp_mm"][k]);
+        let b = f(&direct["measurement"]["deviation_tcp_mm"][k]);
+        assert!((a - b).abs() < 0.05, "over the link {a} mm, direct {b} mm");
+    }
+}

@@ -160,8 +160,15 @@ impl MeasurementSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum RobotSettings {
-    /// The simulated robot of the simulated cell (`robot::SimRobot`).
+    /// The simulated robot of the simulated cell (`robot::SimRobot`), called directly.
     Simulated {
+        /// Seed of the robot's errors, the workpiece's and the camera's noise.
+        seed: u64,
+    },
+    /// The simulated cell with its robot reached over KUKAVARPROXY: a simulated controller
+    /// (`robot::kuka::SimController`) on loopback serves the simulated robot, and the console
+    /// drives it through the KUKA link (`robot::kuka::KukaRobot`), as it would a real KRC.
+    SimulatedKukavarproxy {
         /// Seed of the robot's errors, the workpiece's and the camera's noise.
         seed: u64,
     },

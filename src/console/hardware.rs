@@ -1,7 +1,8 @@
 //! The hardware the console drives, behind the library's traits: a [`Robot`], a
 //! [`LightSource`] and a [`Camera`]. The simulated cell builds all three over one simulated
-//! robot; a real robot link (a `Robot` over the controller's protocol) or a camera through
-//! Aravis takes the place of the simulated one without any change of the console.
+//! robot, called directly or through the KUKA link and a simulated controller on loopback
+//! (`robot.kind = "simulated-kukavarproxy"`); a real controller with a real camera takes the
+//! same place without any change of the console.
 //!
 //! None of these traits asks for `Send`: the hardware is built and used on the console's one
 //! cell thread ([`super::worker`]), from a factory that is `Send`.
@@ -48,6 +49,10 @@ pub struct Hardware {
     pub set_view: Option<Box<dyn FnMut(View)>>,
     /// A line describing the hardware, shown on the pages.
     pub description: String,
+    /// The simulated cell only: the simulated robot the camera renders from.
+    pub sim_robot: Option<SimRobot>,
+    /// What must live as long as the hardware (a simulated controller).
+    pub keep_alive: Option<Box<dyn std::any::Any>>,
 }
 
 /// Builds the hardware of a cell on the cell thread.
@@ -56,13 +61,51 @@ pub struct Hardware {
 pub type HardwareFactory =
     Box<dyn FnOnce(&CellFile, &Path, &Board) -> Result<Hardware, String> + Send + 'static>;
 
-/// The factory of the hardware named by the cell file (today: the simulated cell).
+/// The factory of the hardware named by the cell file: the simulated cell, its robot called
+/// directly or over KUKAVARPROXY.
 pub fn from_cell_file() -> HardwareFactory {
     Box::new(
         |cell: &CellFile, base: &Path, board: &Board| match &cell.robot {
             RobotSettings::Simulated { seed } => simulated(cell, base, board, *seed),
+            RobotSettings::SimulatedKukavarproxy { seed } => {
+                simulated_over_kukavarproxy(cell, base, board, *seed)
+            }
         },
     )
+}
+
+/// The simulated cell with its robot behind a simulated controller on loopback, driven over
+/// KUKAVARPROXY by the KUKA link.
+pub fn simulated_over_kukavarproxy(
+    cell: &CellFile,
+    base: &Path,
+    board: &Board,
+    seed: u64,
+) -> Result<Hardware, String> {
+    use crate::robot::kuka::controller::ControllerConfig;
+    use crate::robot::kuka::{KukaRobot, LinkConfig, SimController};
+    let mut hw = simulated(cell, base, board, seed)?;
+    let robot = hw
+        .sim_robot
+        .clone()
+        .ok_or("the simulated cell has no simulated robot")?;
+    // The KRL program's own limit on one move: the console's longest move.
+    let config = ControllerConfig {
+        max_move_mm: cell.measurement.max_approach_mm,
+        ..ControllerConfig::default()
+    };
+    let controller = SimController::start(robot, "127.0.0.1:0", config)
+        .map_err(|e| format!("simulated controller: {e}"))?;
+    let link = KukaRobot::connect(LinkConfig::new(controller.address().to_string()))
+        .map_err(|e| format!("robot link to {}: {e}", controller.address()))?;
+    hw.description = format!(
+        "{}; the robot over KUKAVARPROXY at {} (simulated controller)",
+        hw.description,
+        controller.address()
+    );
+    hw.robot = Box::new(link);
+    hw.keep_alive = Some(Box::new(controller));
+    Ok(hw)
 }
 
 /// The simulated camera of the simulated cell: the board or the workpiece in front of one
@@ -192,7 +235,7 @@ pub fn simulated(
         view: view.clone(),
     };
     Ok(Hardware {
-        robot: Box::new(robot),
+        robot: Box::new(robot.clone()),
         light: Box::new(light),
         camera: Box::new(camera),
         set_view: Some(Box::new(move |v| view.set(v))),
@@ -200,5 +243,7 @@ pub fn simulated(
             "simulated cell (seed {seed}): simulated robot, light and {}x{} px camera",
             cam.width, cam.height
         ),
+        sim_robot: Some(robot),
+        keep_alive: None,
     })
 }
