@@ -633,3 +633,45 @@ fn the_console_measures_over_kukavarproxy() {
         assert!((a - b).abs() < 0.05, "over the link {a} mm, direct {b} mm");
     }
 }
+
+/// A page that never reads its live view (its socket buffers full) does not hold up a
+/// measurement: the cell thread only replaces the newest frame.
+//= spec/console.md#live-view
+//= type=test
+//# A page that reads the live view slowly, or not at all, MUST NOT make a measurement wait.
+#[test]
+fn a_stalled_viewer_does_not_hold_up_the_measurement() {
+    let c = TestConsole::start(None);
+    let s = c.claim();
+    c.act(&s, "/api/view", r#"{"view": "board"}"#);
+    c.run_job(&s, "/api/calibrate", "{}");
+    // Three viewers that send the upgrade and never read a byte.
+    let stalled: Vec<std::net::TcpStream> = (0..3)
+        .map(|_| {
+            let mut ws = std::net::TcpStream::connect(c.addr).unwrap();
+            write!(
+                ws,
+                "GET /api/live HTTP/1.1\r\nHost: {}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+                 Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n",
+                c.host()
+            )
+            .unwrap();
+            ws
+        })
+        .collect();
+    // Let the live view fill their buffers (frames of about 0.7 MB each).
+    std::thread::sleep(Duration::from_secs(3));
+    for _ in 0..2 {
+        let r = c.act(
+            &s,
+            "/api/measure",
+            r#"{"mode": "iterative", "record": false, "confirm": true}"#,
+        );
+        assert_eq!(r.status, 200, "{}", r.text());
+        let id = r.json()["job"].as_u64().unwrap();
+        let j = c.wait_job(&s, id, Duration::from_secs(60));
+        assert_eq!(j["state"], "done", "{j}");
+    }
+    assert!(c.state(&s)["frames"].as_u64().unwrap() > 0);
+    drop(stalled);
+}

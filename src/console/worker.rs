@@ -839,6 +839,9 @@ impl Worker {
     }
 
     fn publish(&mut self, image: GreyImage, overlay: Overlay) {
+        //= spec/console.md#live-view
+        //# A page that reads the live view slowly, or not at all, MUST NOT make a measurement wait.
+        // `send_replace` never waits: it swaps the newest frame in, whoever has read it.
         let seq = overlay.seq;
         self.shared.frames.send_replace(Some(Arc::new(LiveFrame {
             image: Arc::new(image),
