@@ -5,8 +5,8 @@ use super::CliError;
 use clap::{Args, ValueEnum};
 use drillvision::uncertainty::montecarlo::{shard_range, MonteCarlo};
 use drillvision::uncertainty::report::{
-    evaluate, from_samples, merge_shards, read_shard, sha256_hex, shard_bytes, simulate_both,
-    text_report, write_report, ShardHeader, Trials, MAX_TRIALS, SHARD_FORMAT,
+    evaluate, from_samples, merge_shards, read_shard, set_consumer_risk, sha256_hex, shard_bytes,
+    simulate_both, text_report, write_report, ShardHeader, Trials, MAX_TRIALS, SHARD_FORMAT,
 };
 use drillvision::uncertainty::vision::Budget;
 use drillvision::uncertainty::{BudgetError, UncertaintyError};
@@ -54,6 +54,10 @@ pub struct BudgetArgs {
     /// Merge these shard files (instead of running trials) and report as for a single run.
     #[arg(long, value_name = "SHARD", num_args = 1.., conflicts_with_all = ["adaptive", "trials"])]
     pub merge: Vec<PathBuf>,
+    /// The specific consumer's risk of the conformity decision and of the inspection's
+    /// acceptance limit (JCGM 106), between 0 and 1.
+    #[arg(long, value_name = "RISK", default_value_t = drillvision::uncertainty::conformity::DEFAULT_CONSUMER_RISK)]
+    pub consumer_risk: f64,
     /// Worker threads (default: all cores; does not change results).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -138,6 +142,12 @@ pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
     if let Some(f) = args.detector_study.filter(|f| *f > MAX_DETECTOR_FRAMES) {
         return Err(CliError::usage(format!(
             "--detector-study {f}: at most {MAX_DETECTOR_FRAMES} frames per category"
+        )));
+    }
+    if !(args.consumer_risk > 0.0 && args.consumer_risk < 1.0) {
+        return Err(CliError::usage(format!(
+            "--consumer-risk {}: expected a probability between 0 and 1 (exclusive)",
+            args.consumer_risk
         )));
     }
     let path = args.budget.display().to_string();
@@ -255,11 +265,13 @@ pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
         };
         (e, samples)
     };
+    let mut evaluation = evaluation;
+    set_consumer_risk(&mut evaluation, args.consumer_risk);
     if let Some(dir) = &args.report {
         write_report(dir, &evaluation, &samples, &budget)?;
         eprintln!(
             "budget: report written to {}",
-            dir.join("report.md").display()
+            dir.join("report.html").display()
         );
     }
     match args.format {

@@ -9,11 +9,16 @@
 //! - [`vision`]: the vision-system error model and budget file;
 //! - [`report`]: the budget evaluated by both calibrations, its text, Markdown and SVG reports,
 //!   and the shard files of a campaign;
-//! - [`detector_study`]: the detector's centre noise measured on simulated images.
+//! - [`detector_study`]: the detector's centre noise measured on simulated images;
+//! - [`conformity`]: the probability of conformity and the acceptance limit (JCGM 106);
+//! - [`plot`], [`html`]: the SVG charts and the self-contained HTML report.
 //!
 //! Requirements: `spec/montecarlo.md` (engine) and `spec/uncertainty.md` (vision model).
 
+pub mod conformity;
 pub mod detector_study;
+pub mod html;
+pub mod plot;
 pub mod report;
 pub mod vision;
 

@@ -4,7 +4,7 @@
 
 use super::bivariate::{summarise_xy, BivariateSummary};
 use super::gum::{budget_rows, gum_framework, validate, BudgetRow, GufResult, Validation};
-use super::montecarlo::{AdaptiveConfig, AdaptiveStep, MonteCarlo, Samples, StabilityCheck};
+use super::montecarlo::{AdaptiveConfig, AdaptiveStep, MonteCarlo, Samples};
 use super::summary::{fraction_at_most, summarise, ScalarSummary};
 use super::vision::{Budget, CalibrationMethod, OUTPUTS};
 use super::{BudgetError, UncertaintyError};
@@ -73,6 +73,8 @@ pub struct MethodResult {
     pub table1_percentiles: Vec<f64>,
     /// P(|e| <= 0.5 mm).
     pub within_requirement: f64,
+    /// The conformity assessment against the budget's tolerance radius (JCGM 106).
+    pub conformity: super::conformity::Conformity,
 }
 
 /// A whole budget evaluation.
@@ -277,7 +279,18 @@ fn method_result(
             )
         })
         .collect();
+    let (guf_cov, inspection_cov) = super::conformity::covariances_from_guf(&guf.output_covariance);
+    let conformity = super::conformity::assess(
+        &cols[0],
+        &cols[1],
+        [guf.estimate[0], guf.estimate[1]],
+        guf_cov,
+        inspection_cov,
+        budget.model.tolerance_radius_mm,
+        super::conformity::DEFAULT_CONSUMER_RISK,
+    );
     Ok(MethodResult {
+        conformity,
         calibration,
         budget_x: budget_rows(&guf, &inputs, &names, &units, 0),
         budget_y: budget_rows(&guf, &inputs, &names, &units, 1),
@@ -442,6 +455,53 @@ fn method_text(s: &mut String, m: &MethodResult, p: f64) {
         "Table 1 distances as percentiles of the prediction: {}",
         pct.join(", ")
     );
+    s.push_str(&conformity_text(&m.conformity));
+}
+
+/// Sets the specific consumer's risk of both methods' conformity assessments (the decision and
+/// the acceptance limit; the probabilities do not change).
+pub fn set_consumer_risk(e: &mut BudgetEvaluation, risk: f64) {
+    for m in [&mut e.primary, &mut e.alternative] {
+        let (_, inspection) = super::conformity::covariances_from_guf(&m.guf.output_covariance);
+        m.conformity = m.conformity.with_risk(risk, inspection);
+    }
+}
+
+/// The conformity lines of one method's text report.
+pub fn conformity_text(c: &super::conformity::Conformity) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "conformity (JCGM 106), true-position tolerance radius {} mm: p_c = {:.6} (Monte Carlo: {}), p_c = {:.6} (GUF normal; 1 - p_c = {:.3e})",
+        c.tolerance_radius_mm,
+        c.probability_mc,
+        c.mc_nonconformity_text(),
+        c.probability_guf,
+        c.nonconformity_guf
+    );
+    let _ = writeln!(
+        s,
+        "decision at a specific consumer's risk of {}: {} (rule: conforms when 1 - p_c <= the risk)",
+        c.consumer_risk,
+        if c.conforms { "CONFORMS" } else { "DOES NOT CONFORM" }
+    );
+    match (c.acceptance_radius_mm, c.guard_band_mm) {
+        (Some(a), Some(g)) => {
+            let _ = writeln!(
+                s,
+                "inspection acceptance limit: accept a hole measured within {a:.4} mm of nominal (guard band {g:.4} mm; inspection u = {:.4} / {:.4} mm per axis)",
+                c.inspection_u_mm[0], c.inspection_u_mm[1]
+            );
+        }
+        _ => {
+            let _ = writeln!(
+                s,
+                "inspection acceptance limit: none (inspection u = {:.4} / {:.4} mm per axis is too large for this risk)",
+                c.inspection_u_mm[0], c.inspection_u_mm[1]
+            );
+        }
+    }
+    s
 }
 
 /// The whole evaluation as text (the CLI's `--format text`).
@@ -478,198 +538,27 @@ pub fn text_report(e: &BudgetEvaluation) -> String {
     s
 }
 
-fn svg_header(w: f64, h: f64) -> String {
-    format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n"
-    )
-}
-
-/// SVG histogram of the radial errors with the Table 1 distances and the requirement marked.
+/// SVG histogram of the radial errors with the Table 1 distances marked (axes, ticks, units,
+/// legend: [`super::html::histogram_chart`]).
 pub fn histogram_svg(m: &MethodResult) -> String {
-    let (w, h, l, b) = (640.0, 320.0, 50.0, 40.0);
-    let hist = &m.verified_radial.histogram;
-    let hist_e = &m.radial.histogram;
-    let xmax = (hist.low + hist.width * hist.counts.len() as f64)
-        .max(hist_e.low + hist_e.width * hist_e.counts.len() as f64)
-        .max(0.16);
-    let sx = |x: f64| l + (w - l - 10.0) * x / xmax;
-    let dens = |c: u64, width: f64, n: usize| c as f64 / (n as f64 * width);
-    let n = m.radial.trials;
-    let ymax = hist
-        .counts
-        .iter()
-        .map(|c| dens(*c, hist.width, n))
-        .chain(hist_e.counts.iter().map(|c| dens(*c, hist_e.width, n)))
-        .fold(0.0, f64::max)
-        .max(1e-12);
-    let sy = |y: f64| h - b - (h - b - 20.0) * y / ymax;
-    let mut s = svg_header(w, h);
-    for (hh, colour, label, yl) in [
-        (hist_e, "#4a7fb5", "|e| drilled hole", 14.0),
-        (hist, "#d08a2e", "|e + tracker| (Table 1 quantity)", 28.0),
-    ] {
-        let mut path = format!("M {:.1} {:.1}", sx(hh.low), sy(0.0));
-        for (i, c) in hh.counts.iter().enumerate() {
-            let x0 = hh.low + hh.width * i as f64;
-            let y = sy(dens(*c, hh.width, n));
-            let _ = write!(
-                path,
-                " L {:.1} {:.1} L {:.1} {:.1}",
-                sx(x0),
-                y,
-                sx(x0 + hh.width),
-                y
-            );
-        }
-        let _ = write!(
-            path,
-            " L {:.1} {:.1}",
-            sx(hh.low + hh.width * hh.counts.len() as f64),
-            sy(0.0)
-        );
-        let _ = writeln!(
-            s,
-            "<path d=\"{path}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>"
-        );
-        let _ = writeln!(
-            s,
-            "<text x=\"{}\" y=\"{yl}\" fill=\"{colour}\">{label}</text>",
-            w - 260.0
-        );
-    }
-    for d in TABLE1_MM {
-        let _ = writeln!(
-            s,
-            "<line x1=\"{0:.1}\" x2=\"{0:.1}\" y1=\"{1:.1}\" y2=\"{2:.1}\" stroke=\"#b22\" stroke-dasharray=\"3,2\"/>",
-            sx(d),
-            sy(0.0),
-            sy(ymax * 0.9)
-        );
-    }
-    let _ = writeln!(
-        s,
-        "<text x=\"{:.1}\" y=\"{:.1}\" fill=\"#b22\">Table 1</text>",
-        sx(0.077),
-        sy(ymax * 0.92)
-    );
-    let _ = writeln!(
-        s,
-        "<line x1=\"{l}\" x2=\"{}\" y1=\"{1:.1}\" y2=\"{1:.1}\" stroke=\"black\"/>",
-        w - 10.0,
-        sy(0.0)
-    );
-    for i in 0..=4 {
-        let x = xmax * i as f64 / 4.0;
-        let _ = writeln!(
-            s,
-            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{x:.3}</text>",
-            sx(x),
-            h - b + 15.0
-        );
-    }
-    let _ = writeln!(s, "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">radial error / mm (probability density)</text>", w / 2.0, h - 5.0);
-    s.push_str("</svg>\n");
-    s
+    super::html::histogram_chart(m, "hist")
 }
 
-/// SVG scatter of (a subsample of) the XY errors with the coverage ellipse and circle.
+/// SVG scatter of (a subsample of) the XY errors with the coverage ellipse, the coverage
+/// circle and the tolerance circle ([`super::html::scatter_chart`]).
 pub fn ellipse_svg(m: &MethodResult, samples: &Samples, offset: usize) -> String {
-    let size = 420.0;
-    let c = size / 2.0;
-    let xy = &m.xy;
-    let lim = (xy.circle_radius.max(xy.ellipse.semi_axes[0]) * 1.4).max(1e-9);
-    let sc = |v: f64| c + (size / 2.0 - 10.0) * v / lim;
-    let mut s = svg_header(size, size);
-    let step = (samples.trials() / 3000).max(1);
-    for t in (0..samples.trials()).step_by(step) {
-        let x = samples.values[t * samples.outputs + offset];
-        let y = samples.values[t * samples.outputs + offset + 1];
-        let _ = writeln!(
-            s,
-            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"1\" fill=\"#4a7fb5\" fill-opacity=\"0.4\"/>",
-            sc(x),
-            sc(-y)
-        );
-    }
-    let pts: Vec<String> = xy
-        .ellipse
-        .outline(120)
-        .iter()
-        .map(|p| format!("{:.1},{:.1}", sc(p[0]), sc(-p[1])))
-        .collect();
-    let _ = writeln!(
-        s,
-        "<polyline points=\"{}\" fill=\"none\" stroke=\"#b22\" stroke-width=\"1.5\"/>",
-        pts.join(" ")
-    );
-    let _ = writeln!(
-        s,
-        "<circle cx=\"{c}\" cy=\"{c}\" r=\"{:.1}\" fill=\"none\" stroke=\"black\" stroke-dasharray=\"4,3\"/>",
-        sc(xy.circle_radius) - c
-    );
-    let _ = writeln!(s, "<text x=\"10\" y=\"16\">XY hole error, +-{lim:.3} mm; red: {:.0} % ellipse; dashed: {:.0} % circle r = {:.4} mm</text>", 100.0 * xy.ellipse.p, 100.0 * xy.ellipse.p, xy.circle_radius);
-    s.push_str("</svg>\n");
-    s
+    super::html::scatter_chart(m, samples, offset, "xy")
 }
 
-/// SVG of the adaptive procedure's convergence: 2 s of each statistic vs δ, per block.
+/// SVG of the adaptive procedure's convergence: 2 s of each statistic vs δ, per block
+/// ([`super::html::convergence_chart`]).
 pub fn convergence_svg(a: &AdaptiveRecord) -> String {
-    let (w, h, l, b) = (640.0, 320.0, 60.0, 40.0);
-    let mut s = svg_header(w, h);
-    let n = a.history.len().max(1);
-    let mut vals: Vec<f64> = Vec::new();
-    for st in &a.history {
-        for o in st.outputs.iter().take(2) {
-            vals.extend([
-                o.tolerance,
-                o.two_s_estimate,
-                o.two_s_uncertainty,
-                o.two_s_low,
-                o.two_s_high,
-            ]);
-        }
-    }
-    let pos: Vec<f64> = vals.iter().copied().filter(|v| *v > 0.0).collect();
-    let (lo, hi) = pos
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
-    let (lo, hi) = if lo.is_finite() {
-        (lo.log10() - 0.2, hi.log10() + 0.2)
-    } else {
-        (-6.0, 0.0)
-    };
-    let sx = |i: usize| l + (w - l - 20.0) * i as f64 / n as f64;
-    let sy = |v: f64| h - b - (h - b - 20.0) * (v.max(1e-300).log10() - lo) / (hi - lo);
-    type Series = (&'static str, &'static str, fn(&StabilityCheck) -> f64);
-    let series: [Series; 5] = [
-        ("delta", "black", |o| o.tolerance),
-        ("2 s_y", "#4a7fb5", |o| o.two_s_estimate),
-        ("2 s_u", "#d08a2e", |o| o.two_s_uncertainty),
-        ("2 s_low", "#3a9a5b", |o| o.two_s_low),
-        ("2 s_high", "#b22", |o| o.two_s_high),
-    ];
-    for (k, (name, colour, f)) in series.iter().enumerate() {
-        let pts: Vec<String> = a
-            .history
-            .iter()
-            .enumerate()
-            .map(|(i, st)| format!("{:.1},{:.1}", sx(i + 1), sy(f(&st.outputs[0]))))
-            .collect();
-        let _ = writeln!(
-            s,
-            "<polyline points=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>",
-            pts.join(" ")
-        );
-        let _ = writeln!(
-            s,
-            "<text x=\"{}\" y=\"{}\" fill=\"{colour}\">{name}</text>",
-            w - 90.0,
-            20.0 + 14.0 * k as f64
-        );
-    }
-    let _ = writeln!(s, "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">blocks h of {} trials ({}; log scale, mm)</text>", w / 2.0, h - 8.0, a.block_size, OUTPUTS[0]);
-    s.push_str("</svg>\n");
-    s
+    super::html::convergence_chart(a, "conv")
+}
+
+/// SVG bar chart of the contributions to e_x and e_y ([`super::html::contributions_chart`]).
+pub fn contributions_svg(m: &MethodResult) -> String {
+    super::html::contributions_chart(m, "contrib")
 }
 
 fn md_budget(s: &mut String, rows: &[BudgetRow]) {
@@ -690,8 +579,9 @@ fn md_budget(s: &mut String, rows: &[BudgetRow]) {
     }
 }
 
-/// Writes the report (report.md, histogram.svg, ellipse.svg, convergence.svg when adaptive,
-/// results.json) into `dir`, each file atomically.
+/// Writes the report (report.md, report.html, histogram.svg, contributions.svg, ellipse.svg,
+/// ellipse_alternative.svg, convergence.svg when adaptive, results.json) into `dir`, each file
+/// atomically.
 pub fn write_report(
     dir: &Path,
     e: &BudgetEvaluation,
@@ -708,6 +598,8 @@ pub fn write_report(
         crate::atomic_file::write(&p, text.as_bytes()).map_err(|err| io(&p, err))
     };
     put("histogram.svg", &histogram_svg(&e.primary))?;
+    put("contributions.svg", &contributions_svg(&e.primary))?;
+    put("report.html", &super::html::html_report(e, samples, budget))?;
     put("ellipse.svg", &ellipse_svg(&e.primary, samples, 0))?;
     put(
         "ellipse_alternative.svg",
@@ -820,8 +712,20 @@ pub fn write_report(
         c.outputs[2].standard_uncertainty,
         c.outputs[3].standard_uncertainty
     );
+    let _ = writeln!(s, "## Conformity (JCGM 106)\n");
+    for m in [&e.primary, &e.alternative] {
+        let _ = writeln!(
+            s,
+            "- {}: {}",
+            cal_name(m.calibration),
+            conformity_text(&m.conformity)
+                .trim_end()
+                .replace('\n', "; ")
+        );
+    }
+    s.push('\n');
     s.push_str(
-        "![radial error](histogram.svg)\n\n![XY error and coverage regions](ellipse.svg)\n\n",
+        "![contributions](contributions.svg)\n\n![radial error](histogram.svg)\n\n![XY error and coverage regions](ellipse.svg)\n\n",
     );
     for m in [&e.primary, &e.alternative] {
         let _ = writeln!(s, "## GUM budget: {}\n", cal_name(m.calibration));
