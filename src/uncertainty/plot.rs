@@ -50,7 +50,7 @@ pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 /// A tick label with as many decimals as the step needs.
 pub fn tick_label(v: f64, step: f64) -> String {
     let dec = if step > 0.0 {
-        (-(step.log10() - 1e-9).floor()).max(0.0) as usize
+        (-(step.log10() + 1e-9).floor()).max(0.0) as usize
     } else {
         0
     };
