@@ -24,11 +24,24 @@ pub enum Format {
     Json,
 }
 
+/// The tools of `drillvision budget` beside the evaluation itself.
+#[derive(clap::Subcommand, Debug)]
+pub enum BudgetTool {
+    /// Vary one input's standard uncertainty or one model parameter over a range and tabulate
+    /// the 95 % radius and the probability of conformity (JCGM 106) at each value.
+    WhatIf(super::budget_tools::WhatIfArgs),
+}
+
 /// Arguments of `drillvision budget`.
 #[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct BudgetArgs {
+    /// A tool instead of the evaluation (what-if).
+    #[command(subcommand)]
+    pub tool: Option<BudgetTool>,
     /// The budget file (TOML), e.g. data/budgets/paper.toml.
-    pub budget: PathBuf,
+    #[arg(required = true)]
+    pub budget: Option<PathBuf>,
     /// Fixed number of Monte Carlo trials per calibration method (default 1000000; at most
     /// 50000000: the samples alone take 64 bytes per trial, 3.2 GB there).
     #[arg(long, conflicts_with = "adaptive")]
@@ -130,6 +143,13 @@ impl Progress {
 
 /// Runs the subcommand.
 pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
+    match args.tool {
+        Some(BudgetTool::WhatIf(a)) => return super::budget_tools::run_what_if(a),
+        None => {}
+    }
+    let Some(budget_path) = args.budget.clone() else {
+        return Err(CliError::usage("budget: give a budget file (TOML)"));
+    };
     //= spec/uncertainty.md#budget-file
     //# A number of trials or detector-study frames above the program's limit MUST be refused
     //# as a usage error naming the flag and the limit, before anything is computed.
@@ -150,7 +170,7 @@ pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
             args.consumer_risk
         )));
     }
-    let path = args.budget.display().to_string();
+    let path = budget_path.display().to_string();
     let (budget, bytes) = Budget::load(&path)?;
     let mut mc = MonteCarlo::new(args.seed);
     if let Some(t) = args.threads {

@@ -24,6 +24,7 @@ macro_rules! out {
 }
 
 pub mod budget;
+pub mod budget_tools;
 pub mod calibrate;
 pub mod cameras;
 pub mod capture;

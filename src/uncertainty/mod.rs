@@ -11,6 +11,7 @@
 //!   and the shard files of a campaign;
 //! - [`detector_study`]: the detector's centre noise measured on simulated images;
 //! - [`conformity`]: the probability of conformity and the acceptance limit (JCGM 106);
+//! - [`whatif`]: one input or parameter varied over a range;
 //! - [`plot`], [`html`]: the SVG charts and the self-contained HTML report.
 //!
 //! Requirements: `spec/montecarlo.md` (engine) and `spec/uncertainty.md` (vision model).
@@ -21,6 +22,7 @@ pub mod html;
 pub mod plot;
 pub mod report;
 pub mod vision;
+pub mod whatif;
 
 pub use drillvision_uncertainty::{
     bivariate, distributions, gum, montecarlo, special, summary, CorrelatedNormals, Distribution,
