@@ -30,13 +30,16 @@ pub enum BudgetTool {
     /// Vary one input's standard uncertainty or one model parameter over a range and tabulate
     /// the 95 % radius and the probability of conformity (JCGM 106) at each value.
     WhatIf(super::budget_tools::WhatIfArgs),
+    /// Type A inputs from a team's own data: frames of a static hole, repeated measurements
+    /// in records XML, an ISO 9283 table of attained positions; prints budget entries.
+    Evidence(super::budget_tools::EvidenceArgs),
 }
 
 /// Arguments of `drillvision budget`.
 #[derive(Args, Debug)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct BudgetArgs {
-    /// A tool instead of the evaluation (what-if).
+    /// A tool instead of the evaluation (what-if, evidence).
     #[command(subcommand)]
     pub tool: Option<BudgetTool>,
     /// The budget file (TOML), e.g. data/budgets/paper.toml.
@@ -145,6 +148,7 @@ impl Progress {
 pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
     match args.tool {
         Some(BudgetTool::WhatIf(a)) => return super::budget_tools::run_what_if(a),
+        Some(BudgetTool::Evidence(a)) => return super::budget_tools::run_evidence(a),
         None => {}
     }
     let Some(budget_path) = args.budget.clone() else {

@@ -121,3 +121,200 @@ pub fn run_what_if(a: WhatIfArgs) -> Result<ExitCode, CliError> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+/// Arguments of `drillvision budget evidence`.
+#[derive(Args, Debug)]
+pub struct EvidenceArgs {
+    /// Which data.
+    #[command(subcommand)]
+    pub data: EvidenceData,
+}
+
+/// The output option of each kind of evidence.
+#[derive(Args, Debug)]
+pub struct EvidenceOutput {
+    /// Output format (toml: only the budget entries, to paste).
+    #[arg(long, value_enum, default_value_t = EvidenceFormat::Text)]
+    pub format: EvidenceFormat,
+}
+
+/// Output format of `budget evidence`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum EvidenceFormat {
+    /// The evaluations, figures, notes and entries.
+    Text,
+    /// JSON.
+    Json,
+    /// The budget entries only.
+    Toml,
+}
+
+/// The kinds of evidence.
+#[derive(clap::Subcommand, Debug)]
+pub enum EvidenceData {
+    /// Detector repeatability from frames of a static hole (PNG/TIFF/PNM files, or simulated).
+    Frames {
+        /// The frames (at least 4), one hole each, camera and hole not moved.
+        #[arg(required_unless_present = "simulate")]
+        files: Vec<PathBuf>,
+        /// Instead of files: this many simulated frames of one static hole.
+        #[arg(long, value_name = "N", conflicts_with = "files")]
+        simulate: Option<usize>,
+        /// Seed of the simulated hole and noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Grey-level noise of the simulated frames (standard deviation, DN).
+        #[arg(long, default_value_t = 2.0)]
+        noise_dn: f64,
+        /// A calibration file (calibration.json) for the repeatability in mm.
+        #[arg(long)]
+        calibration: Option<PathBuf>,
+        #[command(flatten)]
+        out: EvidenceOutput,
+    },
+    /// Repeatability of the measured deviation from repeated measurements in records XML.
+    Records {
+        /// The records file.
+        file: PathBuf,
+        /// The hole id (needed when the file holds several holes).
+        #[arg(long)]
+        hole: Option<u32>,
+        /// A calibration file for k_x, k_y (default: --scale).
+        #[arg(long, conflicts_with = "scale")]
+        calibration: Option<PathBuf>,
+        /// k in mm/px for the detector inputs' pixels when no calibration is given.
+        #[arg(long, default_value_t = 0.0216)]
+        scale: f64,
+        #[command(flatten)]
+        out: EvidenceOutput,
+    },
+    /// Robot repeatability RP and accuracy AP of one pose from an ISO 9283 table (CSV x_mm,y_mm,z_mm).
+    Iso9283 {
+        /// The CSV of attained positions, one row per cycle.
+        file: PathBuf,
+        /// The commanded position X,Y,Z in mm.
+        #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+        command: String,
+        #[command(flatten)]
+        out: EvidenceOutput,
+    },
+}
+
+fn read_data(p: &std::path::Path) -> Result<Vec<u8>, CliError> {
+    drillvision::input_file::read_bounded(p, drillvision::input_file::DATA_LIMIT)
+        .map_err(|e| CliError::failed(format!("{}: {e}", p.display())))
+}
+
+fn scales(cal: &Option<PathBuf>) -> Result<Option<[f64; 2]>, CliError> {
+    match cal {
+        None => Ok(None),
+        Some(p) => {
+            let c = drillvision::calib::file::Calibration::load(p)
+                .map_err(|e| CliError::failed(format!("{}: {e}", p.display())))?;
+            Ok(Some([c.kx_mm_per_px, c.ky_mm_per_px]))
+        }
+    }
+}
+
+/// Runs `budget evidence`.
+pub fn run_evidence(a: EvidenceArgs) -> Result<ExitCode, CliError> {
+    use drillvision::uncertainty::evidence as ev;
+    let format;
+    let e = match a.data {
+        EvidenceData::Frames {
+            files,
+            simulate,
+            seed,
+            noise_dn,
+            calibration,
+            out,
+        } => {
+            format = out.format;
+            let k = scales(&calibration)?;
+            let (frames, origin) = match simulate {
+                Some(n) => {
+                    if !(ev::MIN_OBSERVATIONS..=1000).contains(&n) {
+                        return Err(CliError::usage(format!(
+                            "--simulate {n}: expected {} to 1000 frames",
+                            ev::MIN_OBSERVATIONS
+                        )));
+                    }
+                    let (f, truth) =
+                        ev::simulated_frames(n, seed, noise_dn).map_err(CliError::failed)?;
+                    (
+                        f,
+                        format!(
+                            "simulated (clean reference case of seed {seed}, {noise_dn} DN noise, true centre ({:.3}, {:.3}) px)",
+                            truth[0], truth[1]
+                        ),
+                    )
+                }
+                None => {
+                    let mut f = Vec::new();
+                    for p in &files {
+                        f.push((p.display().to_string(), read_data(p)?));
+                    }
+                    (f, "captured frames".to_string())
+                }
+            };
+            let sha = ev::files_sha256(&frames);
+            let centres = ev::detect_centres(&frames).map_err(CliError::failed)?;
+            let names = if simulate.is_some() {
+                Vec::new()
+            } else {
+                frames.iter().map(|f| f.0.clone()).collect()
+            };
+            ev::from_centres(&centres, k, names, sha, &origin).map_err(CliError::failed)?
+        }
+        EvidenceData::Records {
+            file,
+            hole,
+            calibration,
+            scale,
+            out,
+        } => {
+            format = out.format;
+            let k = match scales(&calibration)? {
+                Some(k) => k,
+                None => {
+                    if !(scale.is_finite() && scale > 0.0) {
+                        return Err(CliError::usage(format!(
+                            "--scale {scale}: expected > 0 mm/px"
+                        )));
+                    }
+                    [scale, scale]
+                }
+            };
+            let bytes = read_data(&file)?;
+            ev::from_records(&file.display().to_string(), &bytes, hole, k)
+                .map_err(CliError::failed)?
+        }
+        EvidenceData::Iso9283 { file, command, out } => {
+            format = out.format;
+            let c: Vec<f64> = command
+                .split(',')
+                .map(|s| s.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| {
+                    CliError::usage(format!("--command `{command}`: expected X,Y,Z in mm"))
+                })?;
+            if c.len() != 3 || c.iter().any(|v| !v.is_finite()) {
+                return Err(CliError::usage(format!(
+                    "--command `{command}`: expected three finite numbers X,Y,Z in mm"
+                )));
+            }
+            let bytes = read_data(&file)?;
+            ev::from_iso9283(&file.display().to_string(), &bytes, [c[0], c[1], c[2]])
+                .map_err(CliError::failed)?
+        }
+    };
+    match format {
+        EvidenceFormat::Text => out!("{}", ev::evidence_text(&e)),
+        EvidenceFormat::Toml => out!("{}", e.toml),
+        EvidenceFormat::Json => outln!(
+            "{}",
+            serde_json::to_string_pretty(&e).map_err(CliError::failed)?
+        ),
+    }
+    Ok(ExitCode::SUCCESS)
+}

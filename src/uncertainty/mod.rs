@@ -11,6 +11,7 @@
 //!   and the shard files of a campaign;
 //! - [`detector_study`]: the detector's centre noise measured on simulated images;
 //! - [`conformity`]: the probability of conformity and the acceptance limit (JCGM 106);
+//! - [`evidence`]: Type A inputs from a team's own data (frames, records, ISO 9283 tables);
 //! - [`whatif`]: one input or parameter varied over a range;
 //! - [`plot`], [`html`]: the SVG charts and the self-contained HTML report.
 //!
@@ -18,6 +19,7 @@
 
 pub mod conformity;
 pub mod detector_study;
+pub mod evidence;
 pub mod html;
 pub mod plot;
 pub mod report;
