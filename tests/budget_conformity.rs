@@ -193,9 +193,17 @@ fn the_shipped_budget_is_assessed() {
     assert!(c.nonconformity_guf < 1e-6 && c.nonconformity_guf > 0.0);
     // The figures README.md quotes: the GUF's 1 - p_c of both methods, and the inspection's
     // acceptance radius at the default 5 % risk (R - 1.645 x 0.015 mm plus the curvature).
-    assert!((c.nonconformity_guf / 1.84e-12 - 1.0).abs() < 0.005, "{:e}", c.nonconformity_guf);
+    assert!(
+        (c.nonconformity_guf / 1.84e-12 - 1.0).abs() < 0.005,
+        "{:e}",
+        c.nonconformity_guf
+    );
     let alt = &e.alternative.conformity;
-    assert!((alt.nonconformity_guf / 2.80e-5 - 1.0).abs() < 0.002, "{:e}", alt.nonconformity_guf);
+    assert!(
+        (alt.nonconformity_guf / 2.80e-5 - 1.0).abs() < 0.002,
+        "{:e}",
+        alt.nonconformity_guf
+    );
     let a = c.acceptance_radius_mm.unwrap();
     assert!((a - 0.4751).abs() < 5e-5, "{a}");
     set_consumer_risk(&mut e, 0.0228);

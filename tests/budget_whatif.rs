@@ -125,7 +125,11 @@ fn shipped_budget_input_and_parameter() {
     assert!(a.probability_guf > b.probability_guf && a.circle_radius_mm < b.circle_radius_mm);
     // README: at u(robot_shift_x) = 0.25 mm, u_c(e_x) = 0.2548 mm and the GUF's 1 - p_c = 0.0513.
     assert!((b.guf_u_mm[0] - 0.2548).abs() < 5e-5, "{}", b.guf_u_mm[0]);
-    assert!((b.nonconformity_guf - 0.0513).abs() < 5e-5, "{}", b.nonconformity_guf);
+    assert!(
+        (b.nonconformity_guf - 0.0513).abs() < 5e-5,
+        "{}",
+        b.nonconformity_guf
+    );
     // L = mandril_offset_mm: the tool-axis terms (robot_eps_z_tool, tcp_axes_psi, 0.5 mrad
     // each) act with the lever L in X: u_c²(e_x) grows by 2 (0.0005 L)² between L values.
     let w = what_if(

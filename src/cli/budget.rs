@@ -61,10 +61,12 @@ pub struct BudgetArgs {
     /// Write report.md, SVG plots and results.json into this directory.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
-    /// Run only shard i of n (1-based, e.g. 3/8) of the trials and write it to --out.
-    #[arg(long, value_name = "I/N", conflicts_with_all = ["adaptive", "merge", "report"])]
+    /// Run only shard i of n (1-based, e.g. 3/8) of the trials (or of the detector study's
+    /// frames) and write it to --out; without I/N, the shard of this Slurm array task
+    /// (SLURM_ARRAY_TASK_ID, _MIN, _COUNT).
+    #[arg(long, value_name = "I/N", num_args = 0..=1, default_missing_value = "slurm", conflicts_with_all = ["adaptive", "merge", "report"])]
     pub shard: Option<String>,
-    /// The shard file to write (with --shard).
+    /// The shard file to write (with --shard); `{shard}` in it is replaced by the index.
     #[arg(long, value_name = "FILE", requires = "shard")]
     pub out: Option<PathBuf>,
     /// Merge these shard files (instead of running trials) and report as for a single run.
@@ -80,13 +82,22 @@ pub struct BudgetArgs {
     /// Instead of the budget: the image-level Monte Carlo of the detector, FRAMES simulated
     /// images per category (exposure, noise, tilt, burrs, dust), printing the centre noise and
     /// bias and budget-file lines for the detector inputs (at most 100000 frames).
-    #[arg(long, value_name = "FRAMES", conflicts_with_all = ["shard", "merge", "report", "adaptive"])]
+    #[arg(long, value_name = "FRAMES", conflicts_with_all = ["report", "adaptive"])]
     pub detector_study: Option<usize>,
 }
 
 /// The most frames per category of `--detector-study` (5 categories of 100000 simulated
 /// images take hours on two cores).
 const MAX_DETECTOR_FRAMES: usize = 100_000;
+
+/// The shard index and count of `--shard` (`slurm`: from the array task's environment).
+fn shard_spec(s: &str) -> Result<(u64, u64), CliError> {
+    if s == "slurm" {
+        return drillvision::uncertainty::slurm::shard_from_env(&|k| std::env::var(k).ok())
+            .map_err(CliError::usage);
+    }
+    parse_shard_arg(s)
+}
 
 fn parse_shard_arg(s: &str) -> Result<(u64, u64), CliError> {
     let bad = || {
@@ -184,14 +195,74 @@ pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
         mc = mc.with_threads(t);
     }
     if let Some(frames) = args.detector_study {
-        use drillvision::uncertainty::detector_study::{budget_suggestion, detector_study};
-        let stats = detector_study(
-            &drillvision::sim::Category::ALL,
-            frames,
-            drillvision::detect::Method::SaliencySnakeSubpixel,
-            args.seed,
-            mc.threads,
-        )?;
+        use drillvision::uncertainty::detector_study::{
+            budget_suggestion, detector_study, detector_study_frames, merge_detector_shards,
+            DetectorShard, DETECTOR_SHARD_FORMAT,
+        };
+        let cats = drillvision::sim::Category::ALL;
+        let method = drillvision::detect::Method::SaliencySnakeSubpixel;
+        if let Some(spec) = &args.shard {
+            let (i, n) = shard_spec(spec)?;
+            let out = args
+                .out
+                .as_ref()
+                .ok_or_else(|| CliError::usage("--shard needs --out FILE"))?;
+            let out = PathBuf::from(drillvision::uncertainty::slurm::shard_path(
+                &out.display().to_string(),
+                i,
+                n,
+            ));
+            let range = shard_range(frames as u64, i - 1, n)?;
+            let records = detector_study_frames(
+                &cats,
+                range.start as usize..range.end as usize,
+                method,
+                args.seed,
+                mc.threads,
+            );
+            let shard = DetectorShard {
+                format: DETECTOR_SHARD_FORMAT.into(),
+                seed: args.seed,
+                frames,
+                categories: cats.iter().map(|c| format!("{c:?}")).collect(),
+                method: format!("{method:?}"),
+                shard: i,
+                shards: n,
+                records,
+            };
+            let json = serde_json::to_vec(&shard).map_err(CliError::failed)?;
+            drillvision::atomic_file::write(&out, &json)
+                .map_err(|e| CliError::failed(format!("{}: {e}", out.display())))?;
+            eprintln!(
+                "budget: detector-study shard {i}/{n}: frames {}..{} of each category written to {}",
+                range.start,
+                range.end,
+                out.display()
+            );
+            return Ok(ExitCode::SUCCESS);
+        }
+        let stats = if args.merge.is_empty() {
+            detector_study(&cats, frames, method, args.seed, mc.threads)?
+        } else {
+            let mut shards = Vec::new();
+            for p in &args.merge {
+                let bytes =
+                    drillvision::input_file::read_bounded(p, drillvision::input_file::DATA_LIMIT)
+                        .map_err(|e| CliError::failed(format!("{}: {e}", p.display())))?;
+                let s: DetectorShard = serde_json::from_slice(&bytes).map_err(|e| {
+                    CliError::failed(format!("{}: not a detector-study shard: {e}", p.display()))
+                })?;
+                shards.push(s);
+            }
+            let (first, stats) = merge_detector_shards(&shards, &cats)?;
+            if first.frames != frames || first.seed != args.seed {
+                return Err(CliError::failed(format!(
+                    "the shards are of a campaign of {} frames with seed {}, not {frames} with seed {}",
+                    first.frames, first.seed, args.seed
+                )));
+            }
+            stats
+        };
         match args.format {
             Format::Json => outln!(
                 "{}",
@@ -224,11 +295,16 @@ pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
     }
 
     if let Some(spec) = &args.shard {
-        let (i, n) = parse_shard_arg(spec)?;
+        let (i, n) = shard_spec(spec)?;
         let out = args
             .out
             .as_ref()
             .ok_or_else(|| CliError::usage("--shard needs --out FILE"))?;
+        let out = &PathBuf::from(drillvision::uncertainty::slurm::shard_path(
+            &out.display().to_string(),
+            i,
+            n,
+        ));
         let range = shard_range(trials, i - 1, n)?;
         let progress = Progress::new(range.end - range.start);
         let s = simulate_both(&budget, &mc, range.clone(), &|k| progress.update(k))

@@ -31,30 +31,55 @@ pub struct CategoryStats {
     pub max_abs_px: f64,
 }
 
-/// Runs `frames` frames per category with `method` (the simulator's truth is the edge without
-/// burrs or dust). Frames run on `threads` threads.
-pub fn detector_study(
+/// One frame of the study: its category (index into the study's list), its index within the
+/// category, and the centre error (px) or why the detector failed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameRecord {
+    /// Index of the category in the study's list.
+    pub category: usize,
+    /// Frame index within the category (simulator seed = seed + 1000 category + frame).
+    pub frame: usize,
+    /// Detected minus true centre, px, if the detector succeeded. In shard files as the f64
+    /// bit patterns (`f64::to_bits`), so that a merge reproduces a single run bit for bit
+    /// (decimal JSON numbers need not parse back to the same double).
+    #[serde(with = "f64_bits")]
+    pub error_px: Option<[f64; 2]>,
+    /// The detector's error, if it failed.
+    pub failure: Option<String>,
+}
+
+mod f64_bits {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &Option<[f64; 2]>, s: S) -> Result<S::Ok, S::Error> {
+        v.map(|e| [e[0].to_bits(), e[1].to_bits()]).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+        Ok(Option::<[u64; 2]>::deserialize(d)?
+            .map(|b| [f64::from_bits(b[0]), f64::from_bits(b[1])]))
+    }
+}
+
+/// Runs the frames `range` (indices within each category) of every category on `threads`
+/// threads: the frames of one shard of a campaign (the whole study for `0..frames`).
+pub fn detector_study_frames(
     categories: &[Category],
-    frames: usize,
+    range: std::ops::Range<usize>,
     method: Method,
     seed: u64,
     threads: usize,
-) -> Result<Vec<CategoryStats>, BudgetError> {
-    if frames < 2 {
-        return Err(UncertaintyError::Setting {
-            setting: "detector_study.frames",
-            message: format!(
-                "{frames} frames per category: at least 2 are needed for a standard deviation"
-            ),
-        }
-        .into());
-    }
+) -> Vec<FrameRecord> {
     let cfg = DetectorConfig::default();
     let mut out = Vec::new();
     for (ci, &cat) in categories.iter().enumerate() {
-        let jobs: Vec<u64> = (0..frames as u64)
-            .map(|i| seed + 1000 * ci as u64 + i)
+        let jobs: Vec<u64> = range
+            .clone()
+            .map(|i| seed + 1000 * ci as u64 + i as u64)
             .collect();
+        if jobs.is_empty() {
+            continue;
+        }
         let threads = threads.max(1).min(jobs.len());
         let mut results: Vec<Option<FrameResult>> = vec![None; jobs.len()];
         std::thread::scope(|s| {
@@ -74,10 +99,31 @@ pub fn detector_study(
                 });
             }
         });
-        let errs: Vec<[f64; 2]> = results
-            .iter()
-            .filter_map(|r| r.as_ref().and_then(|r| r.as_ref().ok()).copied())
-            .collect();
+        for (k, r) in results.into_iter().enumerate() {
+            let r = r.unwrap_or_else(|| Err("not run".into()));
+            out.push(FrameRecord {
+                category: ci,
+                frame: range.start + k,
+                error_px: r.as_ref().ok().copied(),
+                failure: r.err(),
+            });
+        }
+    }
+    out
+}
+
+/// The statistics per category of the frame records of a whole study (`frames` per category;
+/// records in any order).
+pub fn stats_from_frames(
+    categories: &[Category],
+    frames: usize,
+    records: &[FrameRecord],
+) -> Vec<CategoryStats> {
+    let mut out = Vec::new();
+    for (ci, &cat) in categories.iter().enumerate() {
+        let mut mine: Vec<&FrameRecord> = records.iter().filter(|r| r.category == ci).collect();
+        mine.sort_by_key(|r| r.frame);
+        let errs: Vec<[f64; 2]> = mine.iter().filter_map(|r| r.error_px).collect();
         let failures = frames - errs.len();
         let n = errs.len() as f64;
         let mean = [
@@ -104,7 +150,126 @@ pub fn detector_study(
             max_abs_px: max_abs,
         });
     }
-    Ok(out)
+    out
+}
+
+/// Runs `frames` frames per category with `method` (the simulator's truth is the edge without
+/// burrs or dust). Frames run on `threads` threads.
+pub fn detector_study(
+    categories: &[Category],
+    frames: usize,
+    method: Method,
+    seed: u64,
+    threads: usize,
+) -> Result<Vec<CategoryStats>, BudgetError> {
+    if frames < 2 {
+        return Err(UncertaintyError::Setting {
+            setting: "detector_study.frames",
+            message: format!(
+                "{frames} frames per category: at least 2 are needed for a standard deviation"
+            ),
+        }
+        .into());
+    }
+    let records = detector_study_frames(categories, 0..frames, method, seed, threads);
+    Ok(stats_from_frames(categories, frames, &records))
+}
+
+/// The format tag of a detector-study shard file.
+pub const DETECTOR_SHARD_FORMAT: &str = "drillvision-detector-shard/1";
+
+/// A shard of a detector-study campaign (a JSON file).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DetectorShard {
+    /// [`DETECTOR_SHARD_FORMAT`].
+    pub format: String,
+    /// The seed.
+    pub seed: u64,
+    /// Frames per category of the whole campaign.
+    pub frames: usize,
+    /// The categories, by name, in the study's order.
+    pub categories: Vec<String>,
+    /// The detector method.
+    pub method: String,
+    /// 1-based shard index.
+    pub shard: u64,
+    /// Number of shards.
+    pub shards: u64,
+    /// The frame records of this shard.
+    pub records: Vec<FrameRecord>,
+}
+
+/// Merges detector-study shards (any order) into the statistics of the whole study, checking
+/// that they belong to one campaign and hold every frame of every category exactly once.
+//= spec/budget-evidence.md#campaigns-on-a-cluster
+//# A merge of the shards of a detector-study campaign MUST give the same statistics, bit for bit,
+//# as the single run, and MUST refuse shards with a frame missing or repeated or of another
+//# campaign.
+pub fn merge_detector_shards(
+    shards: &[DetectorShard],
+    categories: &[Category],
+) -> Result<(DetectorShard, Vec<CategoryStats>), BudgetError> {
+    let bad = |m: String| BudgetError::Shard(m);
+    let first = shards
+        .first()
+        .ok_or_else(|| bad("no shard files given".into()))?;
+    let names: Vec<String> = categories.iter().map(|c| format!("{c:?}")).collect();
+    for s in shards {
+        if s.format != DETECTOR_SHARD_FORMAT {
+            return Err(bad(format!(
+                "shard {}/{}: format `{}`",
+                s.shard, s.shards, s.format
+            )));
+        }
+        if (s.seed, s.frames, s.shards, &s.method, &s.categories)
+            != (
+                first.seed,
+                first.frames,
+                first.shards,
+                &first.method,
+                &names,
+            )
+        {
+            return Err(bad(format!(
+                "shard {}/{} (seed {}, {} frames, {} shards, {}, {:?}) is not of the campaign of shard {}/{} (seed {}, {} frames, {} shards, {}, categories {:?})",
+                s.shard, s.shards, s.seed, s.frames, s.shards, s.method, s.categories,
+                first.shard, first.shards, first.seed, first.frames, first.shards, first.method, names
+            )));
+        }
+    }
+    let mut seen = vec![false; categories.len() * first.frames];
+    let mut all = Vec::new();
+    for s in shards {
+        for r in &s.records {
+            if r.category >= categories.len() || r.frame >= first.frames {
+                return Err(bad(format!(
+                    "shard {}/{}: frame {} of category {} is outside the campaign",
+                    s.shard, s.shards, r.frame, r.category
+                )));
+            }
+            let k = r.category * first.frames + r.frame;
+            if seen[k] {
+                return Err(bad(format!(
+                    "frame {} of {} is in two shards",
+                    r.frame, names[r.category]
+                )));
+            }
+            seen[k] = true;
+            all.push(r.clone());
+        }
+    }
+    if let Some(k) = seen.iter().position(|s| !s) {
+        return Err(bad(format!(
+            "frame {} of {} is in no shard (a shard is missing)",
+            k % first.frames,
+            names[k / first.frames]
+        )));
+    }
+    Ok((
+        first.clone(),
+        stats_from_frames(categories, first.frames, &all),
+    ))
 }
 
 fn frame_error(cat: Category, seed: u64, method: Method, cfg: &DetectorConfig) -> FrameResult {

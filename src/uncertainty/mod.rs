@@ -13,6 +13,7 @@
 //! - [`conformity`]: the probability of conformity and the acceptance limit (JCGM 106);
 //! - [`evidence`]: Type A inputs from a team's own data (frames, records, ISO 9283 tables);
 //! - [`whatif`]: one input or parameter varied over a range;
+//! - [`slurm`]: campaigns as Slurm job arrays (the shard of an array task);
 //! - [`plot`], [`html`]: the SVG charts and the self-contained HTML report.
 //!
 //! Requirements: `spec/montecarlo.md` (engine) and `spec/uncertainty.md` (vision model).
@@ -23,6 +24,7 @@ pub mod evidence;
 pub mod html;
 pub mod plot;
 pub mod report;
+pub mod slurm;
 pub mod vision;
 pub mod whatif;
 
