@@ -321,7 +321,7 @@ pub fn convergence_chart(a: &AdaptiveRecord, id: &str) -> String {
     } else {
         (1e-6, 1.0)
     };
-    let n = a.history.len().max(1) as f64;
+    let n = a.history.iter().map(|st| st.blocks).max().unwrap_or(1) as f64;
     let mut c = Chart::new(
         id,
         760.0,
@@ -332,15 +332,17 @@ pub fn convergence_chart(a: &AdaptiveRecord, id: &str) -> String {
         &format!("block h (of {} trials each)", a.block_size),
         &format!("{} statistic / mm (log scale)", OUTPUTS[0]),
         "Adaptive Monte Carlo procedure (JCGM 101 7.9)",
-    );
+    )
+    .integer_x();
     for (name, colour, f) in &series {
         let pts: Vec<[f64; 2]> = a
             .history
             .iter()
             .enumerate()
-            .filter_map(|(i, st)| st.outputs.first().map(|o| [(i + 1) as f64, f(o)]))
+            .filter_map(|(_, st)| st.outputs.first().map(|o| [st.blocks as f64, f(o)]))
             .collect();
         c.line(&pts, colour, 1.6, *name == series[0].0);
+        c.dots(&pts, colour, 3.0, 1.0);
         c.legend(
             name,
             colour,

@@ -92,6 +92,7 @@ pub struct Chart {
     legend: Vec<(String, String, Mark)>,
     y_tick_labels: Option<Vec<(f64, String)>>,
     legend_below: bool,
+    integer_x: bool,
 }
 
 /// Font size of tick labels and legend (px).
@@ -130,6 +131,7 @@ impl Chart {
             legend: Vec::new(),
             y_tick_labels: None,
             legend_below: false,
+            integer_x: false,
         };
         c.left = c
             .y_ticks()
@@ -174,6 +176,12 @@ impl Chart {
         let extra = 18.0 + 17.0 * entries as f64;
         self.bottom += extra;
         self.h += extra;
+        self
+    }
+
+    /// Only whole numbers as x ticks (counts such as blocks).
+    pub fn integer_x(mut self) -> Self {
+        self.integer_x = true;
         self
     }
 
@@ -298,7 +306,12 @@ impl Chart {
             id = self.id
         );
         // Grid and ticks.
-        let xt = nice_ticks(self.x.0, self.x.1, ((pr - pl) / 70.0).max(2.0) as usize);
+        let mut xt = nice_ticks(self.x.0, self.x.1, ((pr - pl) / 70.0).max(2.0) as usize);
+        if self.integer_x && xt.len() > 1 && xt[1] - xt[0] < 1.0 {
+            xt = (self.x.0.ceil() as i64..=self.x.1.floor() as i64)
+                .map(|k| k as f64)
+                .collect();
+        }
         let xstep = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
         for v in &xt {
             let x = self.px(*v);
