@@ -338,8 +338,7 @@ pub fn convergence_chart(a: &AdaptiveRecord, id: &str) -> String {
         let pts: Vec<[f64; 2]> = a
             .history
             .iter()
-            .enumerate()
-            .filter_map(|(_, st)| st.outputs.first().map(|o| [st.blocks as f64, f(o)]))
+            .filter_map(|st| st.outputs.first().map(|o| [st.blocks as f64, f(o)]))
             .collect();
         c.line(&pts, colour, 1.6, *name == series[0].0);
         c.dots(&pts, colour, 3.0, 1.0);
