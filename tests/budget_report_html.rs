@@ -163,6 +163,22 @@ fn html_report_is_self_contained_and_complete() {
         "e_y / mm",
     );
     check_chart(&contributions_svg(&e.primary), "contributions", "/ µm");
+    // The adaptive procedure's convergence chart, and the HTML's fifth chart.
+    let ea = evaluate(&budget, PAPER, &bytes, &Trials::Adaptive(1), &mc, &|_| {}).unwrap();
+    let a = ea.adaptive.as_ref().unwrap();
+    check_chart(
+        &drillvision::uncertainty::report::convergence_svg(a),
+        "convergence",
+        "block h",
+    );
+    let sa = drillvision::uncertainty::report::simulate_both(&budget, &mc, 0..ea.trials, &|_| {})
+        .unwrap();
+    let ha = drillvision::uncertainty::html::html_report(&ea, &sa, &budget);
+    assert_eq!(
+        ha.matches("<svg ").count(),
+        5,
+        "four charts and the convergence"
+    );
     let sc = ellipse_svg(&e.primary, &samples, 0);
     for legend in [
         "coverage ellipse",
