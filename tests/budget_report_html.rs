@@ -180,6 +180,21 @@ fn html_report_is_self_contained_and_complete() {
         "four charts and the convergence"
     );
     let sc = ellipse_svg(&e.primary, &samples, 0);
+    // spec/budget-evidence.md: 3000 trials shown; inputs below 0.1 % summed into one bar.
+    assert!(sc.contains("(3000 of 20000 shown)"));
+    let cb = contributions_svg(&e.primary);
+    let shares: Vec<f64> = e
+        .primary
+        .budget_x
+        .iter()
+        .zip(&e.primary.budget_y)
+        .map(|(x, y)| x.share.max(y.share))
+        .collect();
+    let bars = shares.iter().filter(|s| **s >= 1e-3).count();
+    assert!(cb.contains(&format!(
+        "{} others (root sum of squares)",
+        shares.len() - bars
+    )));
     for legend in [
         "coverage ellipse",
         "circle about the nominal",
