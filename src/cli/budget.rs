@@ -5,8 +5,8 @@ use super::CliError;
 use clap::{Args, ValueEnum};
 use drillvision::uncertainty::montecarlo::{shard_range, MonteCarlo};
 use drillvision::uncertainty::report::{
-    evaluate, from_samples, merge_shards, read_shard, sha256_hex, shard_bytes, simulate_both,
-    text_report, write_report, ShardHeader, Trials, MAX_TRIALS, SHARD_FORMAT,
+    evaluate, from_samples, merge_shards, read_shard, set_consumer_risk, sha256_hex, shard_bytes,
+    simulate_both, text_report, write_report, ShardHeader, Trials, MAX_TRIALS, SHARD_FORMAT,
 };
 use drillvision::uncertainty::vision::Budget;
 use drillvision::uncertainty::{BudgetError, UncertaintyError};
@@ -24,11 +24,27 @@ pub enum Format {
     Json,
 }
 
+/// The tools of `drillvision budget` beside the evaluation itself.
+#[derive(clap::Subcommand, Debug)]
+pub enum BudgetTool {
+    /// Vary one input's standard uncertainty or one model parameter over a range and tabulate
+    /// the 95 % radius and the probability of conformity (JCGM 106) at each value.
+    WhatIf(super::budget_tools::WhatIfArgs),
+    /// Type A inputs from a team's own data: frames of a static hole, repeated measurements
+    /// in records XML, an ISO 9283 table of attained positions; prints budget entries.
+    Evidence(super::budget_tools::EvidenceArgs),
+}
+
 /// Arguments of `drillvision budget`.
 #[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct BudgetArgs {
+    /// A tool instead of the evaluation (what-if, evidence).
+    #[command(subcommand)]
+    pub tool: Option<BudgetTool>,
     /// The budget file (TOML), e.g. data/budgets/paper.toml.
-    pub budget: PathBuf,
+    #[arg(required = true)]
+    pub budget: Option<PathBuf>,
     /// Fixed number of Monte Carlo trials per calibration method (default 1000000; at most
     /// 50000000: the samples alone take 64 bytes per trial, 3.2 GB there).
     #[arg(long, conflicts_with = "adaptive")]
@@ -45,28 +61,43 @@ pub struct BudgetArgs {
     /// Write report.md, SVG plots and results.json into this directory.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
-    /// Run only shard i of n (1-based, e.g. 3/8) of the trials and write it to --out.
-    #[arg(long, value_name = "I/N", conflicts_with_all = ["adaptive", "merge", "report"])]
+    /// Run only shard i of n (1-based, e.g. 3/8) of the trials (or of the detector study's
+    /// frames) and write it to --out; without I/N, the shard of this Slurm array task
+    /// (SLURM_ARRAY_TASK_ID, _MIN, _COUNT).
+    #[arg(long, value_name = "I/N", num_args = 0..=1, default_missing_value = "slurm", conflicts_with_all = ["adaptive", "merge", "report"])]
     pub shard: Option<String>,
-    /// The shard file to write (with --shard).
+    /// The shard file to write (with --shard); `{shard}` in it is replaced by the index.
     #[arg(long, value_name = "FILE", requires = "shard")]
     pub out: Option<PathBuf>,
     /// Merge these shard files (instead of running trials) and report as for a single run.
     #[arg(long, value_name = "SHARD", num_args = 1.., conflicts_with_all = ["adaptive", "trials"])]
     pub merge: Vec<PathBuf>,
+    /// The specific consumer's risk of the conformity decision and of the inspection's
+    /// acceptance limit (JCGM 106), between 0 and 1.
+    #[arg(long, value_name = "RISK", default_value_t = drillvision::uncertainty::conformity::DEFAULT_CONSUMER_RISK)]
+    pub consumer_risk: f64,
     /// Worker threads (default: all cores; does not change results).
     #[arg(long)]
     pub threads: Option<usize>,
     /// Instead of the budget: the image-level Monte Carlo of the detector, FRAMES simulated
     /// images per category (exposure, noise, tilt, burrs, dust), printing the centre noise and
     /// bias and budget-file lines for the detector inputs (at most 100000 frames).
-    #[arg(long, value_name = "FRAMES", conflicts_with_all = ["shard", "merge", "report", "adaptive"])]
+    #[arg(long, value_name = "FRAMES", conflicts_with_all = ["report", "adaptive"])]
     pub detector_study: Option<usize>,
 }
 
 /// The most frames per category of `--detector-study` (5 categories of 100000 simulated
 /// images take hours on two cores).
 const MAX_DETECTOR_FRAMES: usize = 100_000;
+
+/// The shard index and count of `--shard` (`slurm`: from the array task's environment).
+fn shard_spec(s: &str) -> Result<(u64, u64), CliError> {
+    if s == "slurm" {
+        return drillvision::uncertainty::slurm::shard_from_env(&|k| std::env::var(k).ok())
+            .map_err(CliError::usage);
+    }
+    parse_shard_arg(s)
+}
 
 fn parse_shard_arg(s: &str) -> Result<(u64, u64), CliError> {
     let bad = || {
@@ -126,6 +157,14 @@ impl Progress {
 
 /// Runs the subcommand.
 pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
+    match args.tool {
+        Some(BudgetTool::WhatIf(a)) => return super::budget_tools::run_what_if(a),
+        Some(BudgetTool::Evidence(a)) => return super::budget_tools::run_evidence(a),
+        None => {}
+    }
+    let Some(budget_path) = args.budget.clone() else {
+        return Err(CliError::usage("budget: give a budget file (TOML)"));
+    };
     //= spec/uncertainty.md#budget-file
     //# A number of trials or detector-study frames above the program's limit MUST be refused
     //# as a usage error naming the flag and the limit, before anything is computed.
@@ -140,7 +179,13 @@ pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
             "--detector-study {f}: at most {MAX_DETECTOR_FRAMES} frames per category"
         )));
     }
-    let path = args.budget.display().to_string();
+    if !(args.consumer_risk > 0.0 && args.consumer_risk < 1.0) {
+        return Err(CliError::usage(format!(
+            "--consumer-risk {}: expected a probability between 0 and 1 (exclusive)",
+            args.consumer_risk
+        )));
+    }
+    let path = budget_path.display().to_string();
     let (budget, bytes) = Budget::load(&path)?;
     let mut mc = MonteCarlo::new(args.seed);
     if let Some(t) = args.threads {
@@ -150,14 +195,74 @@ pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
         mc = mc.with_threads(t);
     }
     if let Some(frames) = args.detector_study {
-        use drillvision::uncertainty::detector_study::{budget_suggestion, detector_study};
-        let stats = detector_study(
-            &drillvision::sim::Category::ALL,
-            frames,
-            drillvision::detect::Method::SaliencySnakeSubpixel,
-            args.seed,
-            mc.threads,
-        )?;
+        use drillvision::uncertainty::detector_study::{
+            budget_suggestion, detector_study, detector_study_frames, merge_detector_shards,
+            DetectorShard, DETECTOR_SHARD_FORMAT,
+        };
+        let cats = drillvision::sim::Category::ALL;
+        let method = drillvision::detect::Method::SaliencySnakeSubpixel;
+        if let Some(spec) = &args.shard {
+            let (i, n) = shard_spec(spec)?;
+            let out = args
+                .out
+                .as_ref()
+                .ok_or_else(|| CliError::usage("--shard needs --out FILE"))?;
+            let out = PathBuf::from(drillvision::uncertainty::slurm::shard_path(
+                &out.display().to_string(),
+                i,
+                n,
+            ));
+            let range = shard_range(frames as u64, i - 1, n)?;
+            let records = detector_study_frames(
+                &cats,
+                range.start as usize..range.end as usize,
+                method,
+                args.seed,
+                mc.threads,
+            );
+            let shard = DetectorShard {
+                format: DETECTOR_SHARD_FORMAT.into(),
+                seed: args.seed,
+                frames,
+                categories: cats.iter().map(|c| format!("{c:?}")).collect(),
+                method: format!("{method:?}"),
+                shard: i,
+                shards: n,
+                records,
+            };
+            let json = serde_json::to_vec(&shard).map_err(CliError::failed)?;
+            drillvision::atomic_file::write(&out, &json)
+                .map_err(|e| CliError::failed(format!("{}: {e}", out.display())))?;
+            eprintln!(
+                "budget: detector-study shard {i}/{n}: frames {}..{} of each category written to {}",
+                range.start,
+                range.end,
+                out.display()
+            );
+            return Ok(ExitCode::SUCCESS);
+        }
+        let stats = if args.merge.is_empty() {
+            detector_study(&cats, frames, method, args.seed, mc.threads)?
+        } else {
+            let mut shards = Vec::new();
+            for p in &args.merge {
+                let bytes =
+                    drillvision::input_file::read_bounded(p, drillvision::input_file::DATA_LIMIT)
+                        .map_err(|e| CliError::failed(format!("{}: {e}", p.display())))?;
+                let s: DetectorShard = serde_json::from_slice(&bytes).map_err(|e| {
+                    CliError::failed(format!("{}: not a detector-study shard: {e}", p.display()))
+                })?;
+                shards.push(s);
+            }
+            let (first, stats) = merge_detector_shards(&shards, &cats)?;
+            if first.frames != frames || first.seed != args.seed {
+                return Err(CliError::failed(format!(
+                    "the shards are of a campaign of {} frames with seed {}, not {frames} with seed {}",
+                    first.frames, first.seed, args.seed
+                )));
+            }
+            stats
+        };
         match args.format {
             Format::Json => outln!(
                 "{}",
@@ -190,11 +295,16 @@ pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
     }
 
     if let Some(spec) = &args.shard {
-        let (i, n) = parse_shard_arg(spec)?;
+        let (i, n) = shard_spec(spec)?;
         let out = args
             .out
             .as_ref()
             .ok_or_else(|| CliError::usage("--shard needs --out FILE"))?;
+        let out = &PathBuf::from(drillvision::uncertainty::slurm::shard_path(
+            &out.display().to_string(),
+            i,
+            n,
+        ));
         let range = shard_range(trials, i - 1, n)?;
         let progress = Progress::new(range.end - range.start);
         let s = simulate_both(&budget, &mc, range.clone(), &|k| progress.update(k))
@@ -255,11 +365,13 @@ pub fn run(args: BudgetArgs) -> Result<ExitCode, CliError> {
         };
         (e, samples)
     };
+    let mut evaluation = evaluation;
+    set_consumer_risk(&mut evaluation, args.consumer_risk);
     if let Some(dir) = &args.report {
         write_report(dir, &evaluation, &samples, &budget)?;
         eprintln!(
             "budget: report written to {}",
-            dir.join("report.md").display()
+            dir.join("report.html").display()
         );
     }
     match args.format {

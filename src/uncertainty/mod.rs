@@ -9,15 +9,26 @@
 //! - [`vision`]: the vision-system error model and budget file;
 //! - [`report`]: the budget evaluated by both calibrations, its text, Markdown and SVG reports,
 //!   and the shard files of a campaign;
-//! - [`detector_study`]: the detector's centre noise measured on simulated images.
+//! - [`detector_study`]: the detector's centre noise measured on simulated images;
+//! - [`conformity`]: the probability of conformity and the acceptance limit (JCGM 106);
+//! - [`evidence`]: Type A inputs from a team's own data (frames, records, ISO 9283 tables);
+//! - [`whatif`]: one input or parameter varied over a range;
+//! - [`slurm`]: campaigns as Slurm job arrays (the shard of an array task);
+//! - [`plot`], [`html`]: the SVG charts and the self-contained HTML report.
 //!
 //! Requirements: `spec/montecarlo.md` (engine) and `spec/uncertainty.md` (vision model).
 
+pub mod conformity;
 pub mod detector_study;
+pub mod evidence;
+pub mod html;
+pub mod plot;
 pub mod report;
 pub mod simulated_cell;
 pub mod table1_joint;
+pub mod slurm;
 pub mod vision;
+pub mod whatif;
 
 pub use drillvision_uncertainty::{
     bivariate, distributions, gum, montecarlo, special, summary, CorrelatedNormals, Distribution,
