@@ -184,28 +184,31 @@ fn the_shipped_budget_is_assessed() {
     )
     .unwrap();
     let c = &e.primary.conformity;
-    // The inspection is the tracker: tracker_x, tracker_y of 0.015 mm (data/budgets/paper.toml).
+    // The inspection is the verification: tracker_x, tracker_y of 0.015 mm and the target
+    // geometry target_height_tilt_x, _y, rectangular +-0.04 mm (data/budgets/paper.toml).
+    let inspection = (0.015f64.powi(2) + 0.04f64.powi(2) / 3.0).sqrt();
     assert!(
-        (c.inspection_u_mm[0] - 0.015).abs() < 1e-9 && (c.inspection_u_mm[1] - 0.015).abs() < 1e-9
+        (c.inspection_u_mm[0] - inspection).abs() < 1e-9
+            && (c.inspection_u_mm[1] - inspection).abs() < 1e-9
     );
     assert!(c.conforms && c.tolerance_radius_mm == 0.5);
-    // GUF: u_c = 0.0702 / 0.0561 mm (README): 1 - p_c is far below 1e-6.
+    // GUF: u_c = 0.0714 / 0.0575 mm (README): 1 - p_c is far below 1e-6.
     assert!(c.nonconformity_guf < 1e-6 && c.nonconformity_guf > 0.0);
     // The figures README.md quotes: the GUF's 1 - p_c of both methods, and the inspection's
-    // acceptance radius at the default 5 % risk (R - 1.645 x 0.015 mm plus the curvature).
+    // acceptance radius at the default 5 % risk (R - 1.645 x 0.0275 mm plus the curvature).
     assert!(
-        (c.nonconformity_guf / 1.84e-12 - 1.0).abs() < 0.005,
+        (c.nonconformity_guf / 4.24e-12 - 1.0).abs() < 0.005,
         "{:e}",
         c.nonconformity_guf
     );
     let alt = &e.alternative.conformity;
     assert!(
-        (alt.nonconformity_guf / 2.80e-5 - 1.0).abs() < 0.002,
+        (alt.nonconformity_guf / 0.125 - 1.0).abs() < 0.004,
         "{:e}",
         alt.nonconformity_guf
     );
     let a = c.acceptance_radius_mm.unwrap();
-    assert!((a - 0.4751).abs() < 5e-5, "{a}");
+    assert!((a - 0.4539).abs() < 5e-5, "{a}");
     set_consumer_risk(&mut e, 0.0228);
     let t = text_report(&e);
     assert!(

@@ -123,10 +123,10 @@ fn shipped_budget_input_and_parameter() {
     assert!((d - (0.0625 - 0.0001)).abs() < 1e-12, "{d}");
     assert_eq!(a.guf_u_mm[1], b.guf_u_mm[1]);
     assert!(a.probability_guf > b.probability_guf && a.circle_radius_mm < b.circle_radius_mm);
-    // README: at u(robot_shift_x) = 0.25 mm, u_c(e_x) = 0.2548 mm and the GUF's 1 - p_c = 0.0513.
-    assert!((b.guf_u_mm[0] - 0.2548).abs() < 5e-5, "{}", b.guf_u_mm[0]);
+    // README: at u(robot_shift_x) = 0.25 mm, u_c(e_x) = 0.2551 mm and the GUF's 1 - p_c = 0.0516.
+    assert!((b.guf_u_mm[0] - 0.2551).abs() < 5e-5, "{}", b.guf_u_mm[0]);
     assert!(
-        (b.nonconformity_guf - 0.0513).abs() < 5e-5,
+        (b.nonconformity_guf - 0.0516).abs() < 5e-5,
         "{}",
         b.nonconformity_guf
     );
