@@ -227,6 +227,7 @@ fn fixed_set_every_category_detected_within_targets() {
             Category::HeavyNoise | Category::UnderExposed | Category::OverExposed => {
                 targets::NOISE_EXPOSURE_RMS
             }
+            other => unreachable!("{other:?} is not in Category::ALL"),
         };
         assert!(s.rms <= bound, "{cat:?}: rms {} > {bound}", s.rms);
     }
@@ -428,4 +429,46 @@ fn heavy_dust_and_burrs_break_least_squares_not_the_saliency_snake() {
             ls.rms, ls.max, sub.rms, sub.max
         ),
     );
+}
+
+/// One category of the real-surface sweep: centre errors, failures with their messages.
+struct RealStats {
+    errs: Vec<Option<f64>>,
+    messages: Vec<String>,
+}
+
+fn sweep_real(cat: Category, seeds: std::ops::Range<u64>) -> RealStats {
+    let cfg = DetectorConfig::default();
+    let mut out = RealStats {
+        errs: Vec::new(),
+        messages: Vec::new(),
+    };
+    for s in seeds {
+        let r = reference_case(cat, s).expect("simulator case");
+        let truth = r.holes[0].ellipse.centre;
+        match detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg) {
+            Ok(d) => out.errs.push(Some(d.center.distance(truth).0)),
+            Err(e) => {
+                out.errs.push(None);
+                out.messages.push(format!("seed {s}: {e}"));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+#[ignore = "diagnosis: the real-surface categories, printed"]
+fn diagnose_real_surfaces() {
+    for cat in Category::REAL_SURFACES {
+        let r = sweep_real(cat, 100..120);
+        let s = stats(&r.errs);
+        eprintln!(
+            "{cat:?}: n={} failed={} rms={:.4} max={:.4}",
+            s.n, s.failed, s.rms, s.max
+        );
+        for m in &r.messages {
+            eprintln!("    {m}");
+        }
+    }
 }

@@ -10,7 +10,7 @@ const SEEDS: std::ops::Range<u64> = 0..400;
 
 //= spec/sim.md#presets
 //= type=test
-//# The reference case of every category MUST be a hole of 4 to 6 mm diameter seen at k_x = 0.0216
+//# The reference case of every category of `Category::ALL` MUST be a hole of 4 to 6 mm diameter seen at k_x = 0.0216
 //# and k_y = 0.0218 mm/px, so of radius 90 to 140 px, centred within 150 px of the image centre
 //# along each axis, on a 1296x966 8-bit frame.
 #[test]
@@ -105,9 +105,94 @@ fn each_category_changes_only_its_own_settings() {
                     undone.hole.tilt = clean.hole.tilt;
                     undone.hole.tilt_axis = clean.hole.tilt_axis;
                 }
+                other => unreachable!("{other:?} is not in Category::ALL"),
             }
             assert_eq!(undone, clean, "{cat:?} seed {seed}");
         }
     }
     assert_eq!(burrs_seen, [true; 3], "3, 4 and 5 burrs all occur");
+}
+
+//= spec/sim.md#presets
+//= type=test
+//# The real-surface categories MUST each change only their own settings of the clean case of
+//# the same seed: a ring-light reflection with glints, a chamfer, an occluder over 20 to 45 % of
+//# the rim, a blur of 2.5 to 4 px with an illumination gradient, a woven surface with scratches,
+//# a 3.2 mm hole, or a 2448x2048 16-bit frame at half the clean case's mm per px.
+#[test]
+fn real_surface_categories_change_only_their_own_settings() {
+    use drillvision::sim::{rim_visible_fraction, Disturbances};
+    for seed in 0..100 {
+        let clean = reference_case_spec(Category::Clean, seed);
+        for cat in Category::REAL_SURFACES {
+            let c = reference_case_spec(cat, seed);
+            let mut undone: CaseSpec = c;
+            undone.category = Category::Clean;
+            let s = c.disturbances.surface;
+            match cat {
+                Category::RingLight => {
+                    let r = s.ring_light.expect("ring");
+                    assert!(r.inner_scale >= 1.0 && r.outer_scale > r.inner_scale + 0.1);
+                    assert!((3..=6).contains(&s.glint_count));
+                    undone.disturbances.surface = Default::default();
+                }
+                Category::Chamfer => {
+                    let ch = s.chamfer.expect("chamfer");
+                    assert!((1.1..=1.25).contains(&ch.outer_scale));
+                    // Brighter than the surface on even seeds, darker on odd ones.
+                    assert_eq!(ch.level > c.imaging.surface_level, seed.is_multiple_of(2));
+                    undone.disturbances.surface = Default::default();
+                }
+                Category::Occluded => {
+                    let o = s.occluder.expect("occluder");
+                    assert!((0.2..=0.45).contains(&o.covered_fraction));
+                    // The drawn half-plane covers that fraction of the rim's length.
+                    let e = c.hole.ellipse().unwrap();
+                    let d = Disturbances::generate(&c.disturbances, &e, 0, seed).unwrap();
+                    let vis = rim_visible_fraction(&e, &d.overlays);
+                    assert!(
+                        (vis - (1.0 - o.covered_fraction)).abs() < 0.01,
+                        "{vis} {o:?}"
+                    );
+                    undone.disturbances.surface = Default::default();
+                }
+                Category::Defocus => {
+                    assert!((2.5..=4.0).contains(&c.imaging.blur_sigma_px));
+                    let [gu, gv] = c.imaging.light_gradient_per_px;
+                    assert!((0.0004..=0.0008).contains(&gu.hypot(gv)));
+                    undone.imaging.blur_sigma_px = clean.imaging.blur_sigma_px;
+                    undone.imaging.light_gradient_per_px = [0.0, 0.0];
+                }
+                Category::Cfrp => {
+                    assert!((0.15..=0.25).contains(&c.imaging.texture.weave_amplitude));
+                    assert!((2..=4).contains(&s.scratch_count));
+                    undone.imaging.texture = clean.imaging.texture;
+                    undone.disturbances.surface = Default::default();
+                }
+                Category::Pilot => {
+                    assert_eq!(c.hole.diameter.0, 3.2);
+                    undone.hole.diameter = clean.hole.diameter;
+                }
+                Category::Sensor5Mp => {
+                    assert_eq!((c.imaging.width, c.imaging.height), (2448, 2048));
+                    assert_eq!(c.imaging.bit_depth, BitDepth::Sixteen);
+                    assert_eq!((c.hole.k_x.0, c.hole.k_y.0), (0.0108, 0.0109));
+                    assert!((c.hole.centre.u - 1223.5).abs() <= 300.0);
+                    undone.imaging.width = 1296;
+                    undone.imaging.height = 966;
+                    undone.imaging.bit_depth = BitDepth::Eight;
+                    undone.hole.k_x = clean.hole.k_x;
+                    undone.hole.k_y = clean.hole.k_y;
+                    undone.hole.centre = clean.hole.centre;
+                }
+                other => unreachable!("{other:?}"),
+            }
+            if cat == Category::Sensor5Mp {
+                let d = c.hole.centre;
+                let e = clean.hole.centre;
+                assert!(((d.u - 1223.5) - 2.0 * (e.u - 647.5)).abs() < 1e-9);
+            }
+            assert_eq!(undone, clean, "{cat:?} seed {seed}");
+        }
+    }
 }

@@ -495,6 +495,7 @@ fn invalid_fields_are_errors_that_name_the_field() {
             height: Pixels(2.0),
         }],
         dust: vec![],
+        overlays: vec![],
     };
     assert_eq!(
         field_of(render_ellipses(&[e], &d, &ImagingConfig::default(), 0).unwrap_err()),
@@ -532,4 +533,73 @@ fn invalid_fields_are_errors_that_name_the_field() {
         ),
         "scene.t_workpiece_tcp"
     );
+}
+
+/// The real-surface items are drawn where their geometry puts them, with their levels, and
+/// leave the bore's truth unchanged (ideal imaging, so the pixel is the reflectance).
+#[test]
+fn chamfer_ring_light_and_occluder_are_drawn_with_their_levels() {
+    use drillvision::image::BitDepth;
+    use drillvision::sim::{
+        render_reference_hole, Chamfer, DisturbanceConfig, HoleSpec, ImagingConfig, Occluder,
+        RingLight, SurfaceConfig,
+    };
+    use drillvision::units::{Millimetres, MmPerPixel, PixelPoint, Radians};
+    let hole = HoleSpec {
+        diameter: Millimetres(2.0),
+        centre: PixelPoint::new(100.3, 90.6),
+        tilt: Radians(0.0),
+        tilt_axis: Radians(0.0),
+        k_x: MmPerPixel(0.02),
+        k_y: MmPerPixel(0.02),
+    };
+    let img = ImagingConfig::ideal(200, 180, BitDepth::Sixteen);
+    let level = |r: &drillvision::sim::Rendering, u: usize, v: usize| {
+        f64::from(r.image.get(u, v).unwrap()) / 65535.0
+    };
+    let with = |surface: SurfaceConfig| {
+        let d = DisturbanceConfig {
+            surface,
+            ..DisturbanceConfig::default()
+        };
+        render_reference_hole(&hole, &d, &img, 1).unwrap()
+    };
+    // Radius 50 px. Chamfer out to 60 px at 0.4: at 55 px from the centre.
+    let r = with(SurfaceConfig {
+        chamfer: Some(Chamfer {
+            outer_scale: 1.2,
+            level: 0.4,
+        }),
+        ..Default::default()
+    });
+    assert!((level(&r, 155, 91) - 0.4).abs() < 1e-4);
+    assert!((level(&r, 165, 91) - img.surface_level).abs() < 1e-4);
+    assert!((level(&r, 140, 91) - img.hole_level).abs() < 1e-4);
+    assert_eq!(r.holes[0].ellipse.semi_major.0, 50.0);
+    // Ring light from 1.1 to 1.3 radii, level 1.2 (saturated), no modulation.
+    let r = with(SurfaceConfig {
+        ring_light: Some(RingLight {
+            inner_scale: 1.1,
+            outer_scale: 1.3,
+            level: 1.2,
+            modulation: 0.0,
+            phase: Radians(0.0),
+        }),
+        ..Default::default()
+    });
+    assert_eq!(r.image.get(160, 91), Some(65535));
+    assert!((level(&r, 152, 91) - img.surface_level).abs() < 1e-4);
+    // Occluder over 25 % of the rim around +u: the chord at cos(pi/4) r = 35.4 px.
+    let r = with(SurfaceConfig {
+        occluder: Some(Occluder {
+            direction: Radians(0.0),
+            covered_fraction: 0.25,
+            level: 0.05,
+        }),
+        ..Default::default()
+    });
+    assert!((level(&r, 140, 91) - 0.05).abs() < 1e-4);
+    assert!((level(&r, 180, 20) - 0.05).abs() < 1e-4);
+    assert!((level(&r, 130, 91) - img.hole_level).abs() < 1e-4);
+    assert!((level(&r, 20, 91) - img.surface_level).abs() < 1e-4);
 }

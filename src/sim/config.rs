@@ -19,6 +19,20 @@ pub struct TextureConfig {
     pub roughness_amplitude: f64,
     /// Typical wavelength of the roughness, px (> 1).
     pub roughness_scale_px: f64,
+    /// Relative amplitude of a woven carbon-fibre (CFRP) pattern, in `[0, 0.5]` (0 = none):
+    /// plain-weave tows of alternating direction, each with fibre striations along it.
+    #[serde(default)]
+    pub weave_amplitude: f64,
+    /// Width of one tow of the weave, px (> 2).
+    #[serde(default = "default_weave_period")]
+    pub weave_period_px: f64,
+    /// Direction of the weave's warp from +u towards +v, rad.
+    #[serde(default)]
+    pub weave_angle: Radians,
+}
+
+fn default_weave_period() -> f64 {
+    30.0
 }
 
 impl Default for TextureConfig {
@@ -29,6 +43,9 @@ impl Default for TextureConfig {
             groove_angle: Radians(0.35),
             roughness_amplitude: 0.03,
             roughness_scale_px: 40.0,
+            weave_amplitude: 0.0,
+            weave_period_px: 30.0,
+            weave_angle: Radians(0.0),
         }
     }
 }
@@ -41,6 +58,9 @@ impl TextureConfig {
         groove_angle: Radians(0.0),
         roughness_amplitude: 0.0,
         roughness_scale_px: 40.0,
+        weave_amplitude: 0.0,
+        weave_period_px: 30.0,
+        weave_angle: Radians(0.0),
     };
 
     /// Checks every field; the error names the bad one.
@@ -79,6 +99,27 @@ impl TextureConfig {
             1.0,
             1e5,
             "must be in [1, 1e5] px",
+        )?;
+        check_range(
+            "texture.weave_amplitude",
+            self.weave_amplitude,
+            0.0,
+            0.5,
+            "must be in [0, 0.5]",
+        )?;
+        check_range(
+            "texture.weave_period_px",
+            self.weave_period_px,
+            2.0,
+            1e5,
+            "must be in [2, 1e5] px",
+        )?;
+        check_range(
+            "texture.weave_angle",
+            self.weave_angle.0,
+            -100.0,
+            100.0,
+            "must be finite",
         )?;
         Ok(())
     }
@@ -159,6 +200,10 @@ pub struct ImagingConfig {
     pub blur_sigma_px: f64,
     /// Illumination falloff of the annular light at the image corners, in `[0, 1)`.
     pub light_falloff: f64,
+    /// Linear illumination gradient (relative change per px along u and v from the image
+    /// centre; the illumination is clamped at 0): the light's fall-off across a hole.
+    #[serde(default)]
+    pub light_gradient_per_px: [f64; 2],
     /// Samples per pixel side on edge pixels (area coverage by `n x n` stratified samples).
     pub supersampling: u32,
     /// Surface texture.
@@ -181,6 +226,7 @@ impl Default for ImagingConfig {
             gain: 1.0,
             blur_sigma_px: 1.0,
             light_falloff: 0.15,
+            light_gradient_per_px: [0.0, 0.0],
             supersampling: 16,
             texture: TextureConfig::default(),
             noise: NoiseConfig::default(),
@@ -260,6 +306,15 @@ impl ImagingConfig {
             0.99,
             "must be in [0, 0.99]",
         )?;
+        for g in self.light_gradient_per_px {
+            check_range(
+                "imaging.light_gradient_per_px",
+                g,
+                -0.1,
+                0.1,
+                "must be in [-0.1, 0.1] per px",
+            )?;
+        }
         if self.supersampling == 0 || self.supersampling > 64 {
             return Err(SimError::InvalidField {
                 field: "imaging.supersampling",

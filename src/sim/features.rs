@@ -1,6 +1,7 @@
 //! Disturbances on the hole edge: burrs and dust (fibres and blobs), as in the paper's Fig. 9.
 
 use super::geometry::TrueEllipse;
+use super::surface::{Overlay, SurfaceConfig};
 use super::{check_range, streams, SimError};
 use crate::units::{PixelPoint, Pixels, Radians};
 use rand::RngExt;
@@ -72,8 +73,12 @@ pub enum Dust {
 pub struct Disturbances {
     /// Burrs on hole edges.
     pub burrs: Vec<Burr>,
-    /// Dust on top of everything.
+    /// Dust on top of burrs, holes and the surface items.
     pub dust: Vec<Dust>,
+    /// Surface items (ring-light reflections, chamfers, glints, scratches, occluders);
+    /// occluders are drawn on top of everything, the others under burrs and dust.
+    #[serde(default)]
+    pub overlays: Vec<Overlay>,
 }
 
 /// How many random burrs and pieces of dust to put across a hole's edge, and how big.
@@ -99,6 +104,9 @@ pub struct DisturbanceConfig {
     /// Reflectance of dust, fraction of full scale (mid-grey: darker than the surface,
     /// brighter than the hole).
     pub dust_level: f64,
+    /// Real-surface phenomena around the hole (issue 14); none by default.
+    #[serde(default)]
+    pub surface: SurfaceConfig,
 }
 
 impl Default for DisturbanceConfig {
@@ -114,6 +122,7 @@ impl Default for DisturbanceConfig {
             blob_count: 0,
             blob_radius_px: 6.0,
             dust_level: 0.4,
+            surface: SurfaceConfig::default(),
         }
     }
 }
@@ -176,7 +185,7 @@ impl DisturbanceConfig {
             10.0,
             "must be in [0, 10]",
         )?;
-        Ok(())
+        self.surface.validate()
     }
 }
 
@@ -198,6 +207,9 @@ impl Disturbances {
         let mut rng = streams::rng(seed, streams::DISTURBANCES);
         let mut out = Disturbances::default();
         out.add_random(cfg, hole, hole_index, &mut rng);
+        // The surface items have their own stream: switching them on changes no burr or dust.
+        let mut rng = streams::rng(seed, streams::SURFACE);
+        out.overlays = cfg.surface.overlays(hole, hole_index, &mut rng);
         Ok(out)
     }
 
@@ -322,6 +334,49 @@ impl Disturbances {
                     )?;
                     check_range("blob.level", b.level, 0.0, 10.0, "must be in [0, 10]")?;
                 }
+            }
+        }
+        for o in &self.overlays {
+            let hole = match o {
+                Overlay::Annulus { hole, .. } | Overlay::Scratch { hole, .. } => Some(*hole),
+                _ => None,
+            };
+            if let Some(h) = hole.filter(|&h| h >= hole_count) {
+                return Err(SimError::InvalidIndex {
+                    field: "overlay.hole",
+                    index: h,
+                    reason: "no such hole in the rendering",
+                });
+            }
+            let nums: &[f64] = &match *o {
+                Overlay::Annulus {
+                    inner,
+                    outer,
+                    level,
+                    modulation,
+                    phase,
+                    ..
+                } => [inner, outer, level, modulation, phase],
+                Overlay::HalfPlane {
+                    normal,
+                    offset,
+                    level,
+                } => [normal[0], normal[1], offset, level, 0.0],
+                Overlay::Glint {
+                    centre,
+                    radius,
+                    level,
+                } => [centre.u, centre.v, radius, level, 0.0],
+                Overlay::Scratch {
+                    from,
+                    to,
+                    half_width,
+                    factor,
+                    ..
+                } => [from.u + to.u, from.v + to.v, half_width, factor, 0.0],
+            };
+            for &x in nums {
+                check_range("overlay", x, -1e6, 1e6, "must be finite")?;
             }
         }
         Ok(())

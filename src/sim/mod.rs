@@ -27,6 +27,7 @@ mod geometry;
 mod presets;
 mod render;
 mod scene;
+mod surface;
 
 pub use board::{render_board, BoardSpec, BOARD_HOLE_COUNT};
 pub use config::{ImagingConfig, NoiseConfig, TextureConfig};
@@ -35,6 +36,9 @@ pub use geometry::{HoleSpec, TrueEllipse};
 pub use presets::{reference_case, reference_case_spec, CaseSpec, Category};
 pub use render::{render_ellipses, render_reference_hole, HoleTruth, Rendering, Visibility};
 pub use scene::{render_scene, CameraModel, SceneSpec, WorkpieceHole};
+pub use surface::{
+    occluder_half_plane, rim_visible_fraction, Chamfer, Occluder, Overlay, RingLight, SurfaceConfig,
+};
 
 /// What is wrong with a simulator input. Every variant names the offending field.
 #[non_exhaustive]
@@ -121,6 +125,8 @@ pub(crate) mod streams {
     pub const NOISE: u64 = 3;
     /// Random case parameters of the presets.
     pub const CASE: u64 = 4;
+    /// Glints and scratches of the real-surface items.
+    pub const SURFACE: u64 = 5;
 
     //= spec/sim.md#determinism
     //# The same inputs and seed MUST give the same image bit for bit.

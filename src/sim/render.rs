@@ -3,13 +3,14 @@
 use super::config::ImagingConfig;
 use super::features::{DisturbanceConfig, Disturbances, Dust};
 use super::geometry::{HoleSpec, TrueEllipse};
+use super::surface::Overlay;
 use super::{streams, SimError};
 use crate::image::GreyImage;
 use crate::units::PlanePoint;
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
-use std::f64::consts::TAU;
+use std::f64::consts::{PI, TAU};
 
 /// How much of a hole the image shows.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -130,6 +131,7 @@ pub(crate) fn render_truths(
             let u = i as f64;
             let mut edge = false;
             let mut inside = false;
+            let mut overlay = false;
             for &k in &cands {
                 let s = &scene.shapes[k];
                 if !s.bbox.overlaps_pixel(u, v) {
@@ -144,10 +146,28 @@ pub(crate) fn render_truths(
                             inside = true;
                         }
                     }
+                    Kind::Annulus(ring) => {
+                        let r = ring.ellipse.normalised_radius(u, v);
+                        overlay = true;
+                        if (r - ring.inner).abs() <= ring.margin
+                            || (r - ring.outer).abs() <= ring.margin
+                        {
+                            edge = true;
+                        }
+                    }
+                    Kind::HalfPlane(n, d, _) => {
+                        overlay = true;
+                        if (n[0] * u + n[1] * v - d).abs() <= 0.7072 {
+                            edge = true;
+                        }
+                    }
                     _ => edge = true,
                 }
             }
-            let refl = if !edge {
+            let refl = if !edge && overlay {
+                // No boundary crosses the pixel: its centre's reflectance is the pixel's.
+                scene.reflectance(&cands, u, v, surf_row[i], imaging.hole_level)
+            } else if !edge {
                 if inside {
                     imaging.hole_level
                 } else {
@@ -166,7 +186,9 @@ pub(crate) fn render_truths(
                 acc / (n * n) as f64
             };
             let (du, dv) = (u - cu, v - cv);
-            let light = 1.0 - imaging.light_falloff * (du * du + dv * dv) / rc2;
+            let [gu, gv] = imaging.light_gradient_per_px;
+            let light = (1.0 - imaging.light_falloff * (du * du + dv * dv) / rc2)
+                * (1.0 + gu * du + gv * dv).max(0.0);
             irr[j * w + i] = refl * light;
         }
     }
@@ -302,6 +324,33 @@ enum Kind {
     Fibre(Vec<((f64, f64), (f64, f64))>, f64, f64),
     /// Blob centre, squared radius, level.
     Blob((f64, f64), f64, f64),
+    /// A ring of a hole's normalised radius.
+    Annulus(Ring),
+    /// Unit normal, offset, level: the half-plane `n . p > offset`.
+    HalfPlane([f64; 2], f64, f64),
+    /// Segment, squared half width, factor on the surface, the hole it stays out of.
+    Scratch(((f64, f64), (f64, f64)), f64, f64, TrueEllipse),
+}
+
+struct Ring {
+    ellipse: TrueEllipse,
+    inner: f64,
+    outer: f64,
+    level: f64,
+    modulation: f64,
+    phase: f64,
+    /// Edge band in normalised radius (as for holes).
+    margin: f64,
+}
+
+impl Ring {
+    fn level_at(&self, u: f64, v: f64) -> f64 {
+        if self.modulation == 0.0 {
+            return self.level;
+        }
+        let th = (v - self.ellipse.centre.v).atan2(u - self.ellipse.centre.u);
+        self.level * (1.0 + self.modulation * (th - self.phase).cos())
+    }
 }
 
 struct Shape {
@@ -333,6 +382,63 @@ impl Prepared {
                 kind: Kind::Hole(*e, margin),
             });
         }
+        for o in &d.overlays {
+            match *o {
+                Overlay::Annulus {
+                    hole,
+                    inner,
+                    outer,
+                    level,
+                    modulation,
+                    phase,
+                } => {
+                    let e = holes[hole];
+                    let (hu, hv) = e.half_extents();
+                    shapes.push(Shape {
+                        bbox: BBox {
+                            umin: e.centre.u - outer * hu - 1.0,
+                            umax: e.centre.u + outer * hu + 1.0,
+                            vmin: e.centre.v - outer * hv - 1.0,
+                            vmax: e.centre.v + outer * hv + 1.0,
+                        },
+                        kind: Kind::Annulus(Ring {
+                            ellipse: e,
+                            inner,
+                            outer,
+                            level,
+                            modulation,
+                            phase,
+                            margin: 0.7072 / e.semi_minor.0,
+                        }),
+                    });
+                }
+                Overlay::Glint {
+                    centre,
+                    radius,
+                    level,
+                } => {
+                    let c = (centre.u, centre.v);
+                    shapes.push(Shape {
+                        bbox: BBox::of_points(&[c], radius),
+                        kind: Kind::Blob(c, radius * radius, level),
+                    });
+                }
+                Overlay::Scratch {
+                    hole,
+                    from,
+                    to,
+                    half_width,
+                    factor,
+                } => {
+                    let seg = ((from.u, from.v), (to.u, to.v));
+                    shapes.push(Shape {
+                        bbox: BBox::of_points(&[seg.0, seg.1], half_width),
+                        kind: Kind::Scratch(seg, half_width * half_width, factor, holes[hole]),
+                    });
+                }
+                Overlay::HalfPlane { .. } => {}
+            }
+        }
         for b in &d.burrs {
             let tri = b.triangle(&holes[b.hole]).map(|p| (p.u, p.v));
             shapes.push(Shape {
@@ -361,6 +467,24 @@ impl Prepared {
                         kind: Kind::Blob(c, b.radius.0 * b.radius.0, b.level),
                     });
                 }
+            }
+        }
+        for o in &d.overlays {
+            if let Overlay::HalfPlane {
+                normal,
+                offset,
+                level,
+            } = *o
+            {
+                shapes.push(Shape {
+                    bbox: BBox {
+                        umin: f64::NEG_INFINITY,
+                        umax: f64::INFINITY,
+                        vmin: f64::NEG_INFINITY,
+                        vmax: f64::INFINITY,
+                    },
+                    kind: Kind::HalfPlane(normal, offset, level),
+                });
             }
         }
         Self { shapes }
@@ -407,6 +531,22 @@ impl Prepared {
                         return *level;
                     }
                 }
+                Kind::Annulus(ring) => {
+                    let r = ring.ellipse.normalised_radius(u, v);
+                    if r >= ring.inner && r <= ring.outer {
+                        return ring.level_at(u, v);
+                    }
+                }
+                Kind::HalfPlane(n, d, level) => {
+                    if n[0] * u + n[1] * v > *d {
+                        return *level;
+                    }
+                }
+                Kind::Scratch((a, b), hw2, factor, e) => {
+                    if seg_dist2(*a, *b, u, v) <= *hw2 && !e.contains(u, v) {
+                        return factor * surface;
+                    }
+                }
             }
         }
         surface
@@ -439,6 +579,8 @@ fn seg_dist2(a: (f64, f64), b: (f64, f64), u: f64, v: f64) -> f64 {
 struct Texture {
     level: f64,
     groove: Option<(f64, f64, f64, f64)>,
+    /// Amplitude, wavenumber, sine and cosine of the direction.
+    weave: Option<(f64, f64, f64, f64)>,
     waves: Vec<(f64, f64, f64, f64)>,
     /// Per wave: sin(ku u) and cos(ku u) for u = 0..width.
     tables: Vec<(Vec<f64>, Vec<f64>)>,
@@ -466,9 +608,14 @@ impl Texture {
                 waves.push((amp, k * dir.cos(), k * dir.sin(), rng.random::<f64>() * TAU));
             }
         }
+        let weave = (t.weave_amplitude > 0.0).then(|| {
+            let (s, c) = t.weave_angle.0.sin_cos();
+            (t.weave_amplitude, PI / t.weave_period_px, s, c)
+        });
         let mut t = Self {
             level: img.surface_level,
             groove,
+            weave,
             waves,
             tables: Vec::new(),
         };
@@ -495,6 +642,22 @@ impl Texture {
             let (acv, asv) = (a * cv, a * sv);
             for ((o, &s), &c) in out.iter_mut().zip(su).zip(cu) {
                 *o += acv * s + asv * c;
+            }
+        }
+        if let Some((amp, k, s, c)) = self.weave {
+            // Plain weave: tows of width pi / k along x' (warp) and y' (weft) alternate over
+            // and under, each with fibre striations along it (period 3 px).
+            let kf = TAU / 3.0;
+            for (i, o) in out.iter_mut().enumerate() {
+                let u = i as f64;
+                let (x, y) = (c * u + s * v, -s * u + c * v);
+                let over = (4.0 * (k * x).sin() * (k * y).sin()).tanh();
+                let fibres = if over > 0.0 {
+                    (kf * y).sin()
+                } else {
+                    (kf * x).sin()
+                };
+                *o += amp * (0.5 * over + 0.3 * fibres * over.abs());
             }
         }
         for o in out.iter_mut() {
