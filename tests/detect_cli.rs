@@ -171,3 +171,65 @@ fn text_output_and_overlay() {
     assert!(dir.path().join("overlay-hole.png").exists());
     assert!(String::from_utf8_lossy(&out.stderr).contains("black.png"));
 }
+
+/// Two dark holes of different sizes: without a selection the error lists both and the
+/// overlay draws them numbered; `--radius-px` or `--near` chooses one.
+//= spec/detector.md#cli
+//= type=test
+//# When detection fails with candidates, `drillvision detect --overlay` MUST draw each
+//# candidate's ellipse, yellow when kept and blue when rejected, with its number in the error
+//# message beside it.
+#[test]
+fn candidates_are_listed_drawn_and_chosen_by_radius_or_position() {
+    use detect_common::discs;
+    let dir = tempfile::tempdir().unwrap();
+    let a = Ellipse::new(150.3, 150.6, 60.0, 58.0, 0.0).unwrap();
+    let b = Ellipse::new(450.2, 160.4, 40.0, 40.0, 0.0).unwrap();
+    let path = dir.path().join("two.png");
+    discs(640, 320, &[a, b], 30.0, 200.0, 3.0)
+        .save_png(&path)
+        .unwrap();
+    let overlay = dir.path().join("cands.png");
+    let out = bin()
+        .args(["detect", "--overlay"])
+        .arg(&overlay)
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("2 hole candidates") && err.contains("[2] centre (450."),
+        "{err}"
+    );
+    let img = image::open(&overlay).unwrap().into_rgb8();
+    let yellow = img.pixels().filter(|p| p.0 == [255, 255, 0]).count();
+    assert!(yellow > 400, "{yellow}");
+    // The label "1" above the first hole: its 3x-scaled strokes are yellow near (150, 72).
+    let label = (60..96)
+        .flat_map(|v| (136..164).map(move |u| (u, v)))
+        .filter(|&(u, v)| img.get_pixel(u, v).0 == [255, 255, 0])
+        .count();
+    assert!(label >= 9 * 5, "{label}");
+    for (args, truth) in [
+        (vec!["--radius-px", "30,45"], b),
+        (vec!["--near", "150,150", "--near-radius", "50"], a),
+    ] {
+        let out = bin().arg("detect").args(&args).arg(&path).output().unwrap();
+        assert!(out.status.success(), "{args:?} {out:?}");
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        let u: f64 = text
+            .split("centre (")
+            .nth(1)
+            .and_then(|r| r.split(',').next())
+            .and_then(|x| x.parse().ok())
+            .unwrap_or_else(|| panic!("{text}"));
+        assert!((u - truth.cu).abs() < 0.05, "{args:?}: {text}");
+    }
+    let out = bin()
+        .args(["detect", "--radius-px", "30"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+}

@@ -4,7 +4,7 @@
 mod detect_common;
 
 use detect_common::{centre_error, disc, discs};
-use drillvision::detect::{self, DetectError, DetectorConfig, Ellipse, Method, Region};
+use drillvision::detect::{self, DetectError, DetectorConfig, Ellipse, Method, Polarity, Region};
 use drillvision::image::{BitDepth, GreyImage, ImageError};
 
 fn cfg() -> DetectorConfig {
@@ -99,7 +99,18 @@ fn two_holes_are_several_candidates() {
     let img = discs(640, 320, &[a, b], 30.0, 200.0, 4.0);
     for m in [Method::SaliencySnake, Method::SaliencySnakeSubpixel] {
         let e = detect::detect(&img, m, &cfg()).unwrap_err();
-        assert_eq!(e, DetectError::SeveralCandidates { count: 2 }, "{m}");
+        let DetectError::SeveralCandidates { count, candidates } = &e else {
+            panic!("{m}: {e}");
+        };
+        assert_eq!(*count, 2, "{m}");
+        // The message lists both, each with its centre and why it was kept.
+        let text = e.to_string();
+        assert!(
+            text.contains("[1] centre (149.") && text.contains("[2] centre (449."),
+            "{text}"
+        );
+        assert_eq!(text.matches("kept (").count(), 2, "{text}");
+        assert!(candidates.iter().all(|c| c.polarity == Polarity::Dark));
     }
     // A small dust blob beside the hole is not a second candidate.
     let dust = Ellipse::new(450.0, 160.0, 12.0, 10.0, 0.3).unwrap();
@@ -211,4 +222,144 @@ fn board_of_nine_holes_through_regions() {
         detect::detect(&img, Method::SaliencySnake, &cfg()),
         Err(DetectError::SeveralCandidates { .. })
     ));
+}
+
+/// A dark and a bright disc on a mid-grey surface, and a smaller dark one: the selection by
+/// polarity, radius and position picks each in turn, and says why it left the others.
+//= spec/detector.md#choosing-the-hole
+//= type=test
+//# A candidate MUST be rejected when its polarity is not the configured one (dark by
+//# default), when its semi-major axis lies outside the configured radius range, when its
+//# axis ratio is below `min_axis_ratio`, or when its centre is farther than `near_radius_px`
+//# from `near_px` (the image centre by default).
+//= spec/detector.md#choosing-the-hole
+//= type=test
+//# When no candidate or more than one passes, the error MUST list every salient blob with its
+//# centre, semi-axes, polarity and the test it failed or that it was kept.
+//= spec/detector.md#choosing-the-hole
+//= type=test
+//# When the salient pixels hold both pixels darker than the reference level by more than
+//# half the saliency threshold's deviation and pixels brighter by as much, the dark and
+//# the bright salient pixels MUST be taken as separate regions.
+#[test]
+fn the_hole_is_chosen_by_polarity_radius_and_position() {
+    use drillvision::detect::{DetectorParams, Verdict};
+    let (w, h) = (800, 400);
+    let dark = Ellipse::new(150.3, 200.6, 60.0, 58.0, 0.0).unwrap();
+    let small = Ellipse::new(640.2, 210.4, 40.0, 40.0, 0.0).unwrap();
+    // Surface 120, dark holes 20, the bright disc 220.
+    let base = discs(w, h, &[dark, small], 20.0, 120.0, 2.0);
+    let mut data = base.pixels().to_vec();
+    for v in 0..h {
+        for u in 0..w {
+            let (du, dv) = (u as f64 - 400.0, v as f64 - 200.0);
+            if du * du + dv * dv < 55.0 * 55.0 {
+                data[v * w + u] = 220;
+            }
+        }
+    }
+    let img = GreyImage::new(w, h, BitDepth::Eight, data).unwrap();
+    let with = |p: DetectorParams| DetectorConfig::new(p).unwrap();
+    let m = Method::SaliencySnakeSubpixel;
+    // Default (dark): the two dark discs are kept, the bright one rejected by polarity.
+    let e = detect::detect(&img, m, &cfg()).unwrap_err();
+    let DetectError::SeveralCandidates { count, candidates } = &e else {
+        panic!("{e}")
+    };
+    assert_eq!(*count, 2, "{e}");
+    let bright_c = candidates
+        .iter()
+        .find(|c| (c.center.u - 400.0).abs() < 4.0)
+        .expect("the bright disc is listed");
+    assert_eq!(bright_c.polarity, Polarity::Bright);
+    assert_eq!(bright_c.verdict, Verdict::WrongPolarity);
+    assert!(e.to_string().contains("bright: rejected: polarity"), "{e}");
+    // The radius range picks the large dark disc, then the small one.
+    let d = detect::detect(
+        &img,
+        m,
+        &with(DetectorParams {
+            radius_range_px: Some([50.0, 70.0]),
+            ..Default::default()
+        }),
+    )
+    .unwrap();
+    assert!(centre_error(&d, &dark) < 0.05, "{d:?}");
+    let d = detect::detect(
+        &img,
+        m,
+        &with(DetectorParams {
+            radius_range_px: Some([30.0, 45.0]),
+            ..Default::default()
+        }),
+    )
+    .unwrap();
+    assert!(centre_error(&d, &small) < 0.05, "{d:?}");
+    // Bright polarity: the bright disc.
+    let d = detect::detect(
+        &img,
+        m,
+        &with(DetectorParams {
+            polarity: Polarity::Bright,
+            ..Default::default()
+        }),
+    )
+    .unwrap();
+    assert!(
+        (d.center.u - 400.0).abs() < 0.3 && (d.center.v - 200.0).abs() < 0.3,
+        "{d:?}"
+    );
+    // Nearness to a position.
+    let d = detect::detect(
+        &img,
+        m,
+        &with(DetectorParams {
+            near_px: Some([620.0, 200.0]),
+            near_radius_px: Some(60.0),
+            ..Default::default()
+        }),
+    )
+    .unwrap();
+    assert!(centre_error(&d, &small) < 0.05, "{d:?}");
+    // Nothing passes: every blob listed with the test it failed.
+    let e = detect::detect(
+        &img,
+        m,
+        &with(DetectorParams {
+            radius_range_px: Some([80.0, 90.0]),
+            ..Default::default()
+        }),
+    )
+    .unwrap_err();
+    let DetectError::NoHole { candidates, .. } = &e else {
+        panic!("{e}")
+    };
+    assert_eq!(candidates.len(), 3, "{e}");
+    assert_eq!(
+        candidates
+            .iter()
+            .filter(|c| matches!(c.verdict, Verdict::RadiusOutOfRange { .. }))
+            .count(),
+        2,
+        "{e}"
+    );
+    assert!(e.to_string().contains("outside 80.0..90.0 px"), "{e}");
+    // Too elongated for the allowed tilt.
+    let e = detect::detect(
+        &img,
+        m,
+        &with(DetectorParams {
+            min_axis_ratio: 0.995,
+            radius_range_px: Some([50.0, 70.0]),
+            ..Default::default()
+        }),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("axis ratio 0.9"), "{e}");
+    // The expected radius from a diameter and k.
+    let [lo, hi] = DetectorParams::expected_radius(5.0, 0.02, 0.025, 0.1, 0.0);
+    assert!(
+        (lo - 90.0).abs() < 1e-9 && (hi - 137.5).abs() < 1e-9,
+        "{lo} {hi}"
+    );
 }

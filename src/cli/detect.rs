@@ -44,6 +44,33 @@ pub struct DetectArgs {
     /// Write a PNG with the fitted ellipse and centre drawn on the image.
     #[arg(long, value_name = "OUT.png")]
     pub overlay: Option<PathBuf>,
+    /// Polarity of the hole against its surround: dark (the bore under coaxial light,
+    /// default), bright, either.
+    #[arg(long, value_enum, default_value = "dark")]
+    pub polarity: PolarityArg,
+    /// Expected radius of the hole, MIN,MAX px (semi-major axis).
+    #[arg(long, value_name = "MIN,MAX", conflicts_with = "hole_diameter_mm")]
+    pub radius_px: Option<String>,
+    /// Diameter of the hole (mm); with --calibration, gives the expected radius in px.
+    #[arg(long, value_name = "MM", requires = "calibration")]
+    pub hole_diameter_mm: Option<f64>,
+    /// Calibration file (k_x, k_y) for --hole-diameter-mm.
+    #[arg(long, value_name = "FILE", requires = "hole_diameter_mm")]
+    pub calibration: Option<PathBuf>,
+    /// Relative tolerance on the radius from --hole-diameter-mm (default 0.15).
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.15)]
+    pub radius_tolerance: f64,
+    /// Largest tilt of the hole's plane (degrees): the smallest axis ratio is its cosine
+    /// (default 60, b/a >= 0.5).
+    #[arg(long, value_name = "DEG")]
+    pub max_tilt_deg: Option<f64>,
+    /// Only a hole whose centre lies within --near-radius px of U,V (default position: the
+    /// image centre, the camera TCP).
+    #[arg(long, value_name = "U,V", requires = "near_radius")]
+    pub near: Option<String>,
+    /// Largest distance (px) of the hole's centre from --near (or the image centre).
+    #[arg(long, value_name = "PX")]
+    pub near_radius: Option<f64>,
     /// Images: greyscale 8/16-bit PNG, TIFF, PGM, or colour images (converted to grey).
     #[arg(required = true, value_name = "IMAGE")]
     pub images: Vec<PathBuf>,
@@ -51,6 +78,76 @@ pub struct DetectArgs {
 
 fn parse_method(s: &str) -> Result<Method, String> {
     s.parse()
+}
+
+/// `--polarity`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PolarityArg {
+    /// Darker than the surround.
+    Dark,
+    /// Brighter than the surround.
+    Bright,
+    /// Either.
+    Either,
+}
+
+fn two_numbers(what: &str, s: &str) -> Result<[f64; 2], CliError> {
+    let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if v.len() == 2 && v.iter().all(|x| x.is_finite()) => Ok([v[0], v[1]]),
+        _ => Err(CliError::usage(format!(
+            "{what} must be 2 finite numbers separated by a comma, got {s:?}"
+        ))),
+    }
+}
+
+/// The detector configuration of the selection options.
+fn config(args: &DetectArgs) -> Result<DetectorConfig, CliError> {
+    use drillvision::detect::{DetectorParams, Polarity};
+    let mut p = DetectorParams {
+        polarity: match args.polarity {
+            PolarityArg::Dark => Polarity::Dark,
+            PolarityArg::Bright => Polarity::Bright,
+            PolarityArg::Either => Polarity::Either,
+        },
+        ..DetectorParams::default()
+    };
+    let tilt = match args.max_tilt_deg {
+        Some(t) if t.is_finite() && (0.0..90.0).contains(&t) => Some(t.to_radians()),
+        Some(t) => {
+            return Err(CliError::usage(format!(
+                "--max-tilt-deg must be in [0, 90), got {t}"
+            )))
+        }
+        None => None,
+    };
+    if let Some(t) = tilt {
+        p.min_axis_ratio = t.cos().max(1e-6);
+    }
+    if let Some(r) = &args.radius_px {
+        p.radius_range_px = Some(two_numbers("--radius-px", r)?);
+    }
+    if let (Some(d), Some(cal)) = (args.hole_diameter_mm, &args.calibration) {
+        let tol = args.radius_tolerance;
+        if !(d.is_finite() && d > 0.0 && tol.is_finite() && (0.0..1.0).contains(&tol)) {
+            return Err(CliError::usage(format!(
+                "--hole-diameter-mm must be > 0 and --radius-tolerance in [0, 1), got {d} and {tol}"
+            )));
+        }
+        let cal = drillvision::calib::Calibration::load(cal)?;
+        p.radius_range_px = Some(DetectorParams::expected_radius(
+            d,
+            cal.kx_mm_per_px,
+            cal.ky_mm_per_px,
+            tol,
+            tilt.unwrap_or(0.0),
+        ));
+    }
+    if let Some(n) = &args.near {
+        p.near_px = Some(two_numbers("--near", n)?);
+    }
+    p.near_radius_px = args.near_radius;
+    DetectorConfig::new(p).map_err(|e| CliError::usage(e.to_string()))
 }
 
 /// One image's JSON line.
@@ -120,6 +217,104 @@ fn overlay_paths(out: &Path, images: &[PathBuf]) -> Result<Vec<PathBuf>, CliErro
 }
 
 /// Draws the detection on an RGB copy of the image and writes it atomically as PNG.
+fn candidates_of(e: &detect::DetectError) -> Option<&[detect::Candidate]> {
+    match e {
+        detect::DetectError::NoHole { candidates, .. }
+        | detect::DetectError::SeveralCandidates { candidates, .. }
+            if !candidates.is_empty() =>
+        {
+            Some(candidates)
+        }
+        _ => None,
+    }
+}
+
+/// 3x5 bitmaps of the digits 0-9 (rows top to bottom, 3 bits each, high bit left).
+const DIGITS: [[u8; 5]; 10] = [
+    [7, 5, 5, 5, 7],
+    [2, 6, 2, 2, 7],
+    [7, 1, 7, 4, 7],
+    [7, 1, 7, 1, 7],
+    [5, 5, 7, 1, 1],
+    [7, 4, 7, 1, 7],
+    [7, 4, 7, 5, 7],
+    [7, 1, 1, 1, 1],
+    [7, 5, 7, 5, 7],
+    [7, 5, 7, 1, 7],
+];
+
+//= spec/detector.md#cli
+//# When detection fails with candidates, `drillvision detect --overlay` MUST draw each
+//# candidate's ellipse, yellow when kept and blue when rejected, with its number in the error
+//# message beside it.
+fn write_candidates(
+    img: &GreyImage,
+    cands: &[detect::Candidate],
+    path: &Path,
+) -> Result<(), String> {
+    let (w, h) = (img.width(), img.height());
+    let grey = img.to_u8();
+    let mut rgb = image::RgbImage::new(w as u32, h as u32);
+    for (i, px) in rgb.pixels_mut().enumerate() {
+        let g = grey[i];
+        *px = image::Rgb([g, g, g]);
+    }
+    let mut put = |u: f64, v: f64, c: [u8; 3]| {
+        let (x, y) = (u.round(), v.round());
+        if x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h {
+            rgb.put_pixel(x as u32, y as u32, image::Rgb(c));
+        }
+    };
+    for (k, c) in cands.iter().enumerate() {
+        let colour = if c.verdict == detect::Verdict::Kept {
+            [255, 255, 0]
+        } else {
+            [0, 128, 255]
+        };
+        let [a, b] = c.semi_axes;
+        let n = (a.0 * 14.0).ceil().max(64.0) as usize;
+        let (sa, ca) = c.angle.0.sin_cos();
+        for j in 0..n {
+            let t = j as f64 * std::f64::consts::TAU / n as f64;
+            let (x, y) = (a.0 * t.cos(), b.0 * t.sin());
+            put(
+                c.center.u + ca * x - sa * y,
+                c.center.v + sa * x + ca * y,
+                colour,
+            );
+        }
+        // The number, 3x scaled, above-left of the ellipse's top.
+        let label = (k + 1).to_string();
+        let (x0, y0) = (c.center.u - 6.0, c.center.v - b.0 - 20.0);
+        for (i, ch) in label.bytes().enumerate() {
+            let g = DIGITS[usize::from(ch - b'0')];
+            for (row, bits) in g.iter().enumerate() {
+                for col in 0..3 {
+                    if bits & (4 >> col) != 0 {
+                        for dy in 0..3 {
+                            for dx in 0..3 {
+                                put(
+                                    x0 + (i * 12 + col * 3 + dx) as f64,
+                                    y0 + (row * 3 + dy) as f64,
+                                    colour,
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut bytes = Vec::new();
+    image::DynamicImage::ImageRgb8(rgb)
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| e.to_string())?;
+    drillvision::atomic_file::write(path, &bytes).map_err(|e| e.to_string())
+}
+
 fn write_overlay(img: &GreyImage, d: &HoleDetection, path: &Path) -> Result<(), String> {
     let (w, h) = (img.width(), img.height());
     let grey = img.to_u8();
@@ -166,7 +361,7 @@ fn write_overlay(img: &GreyImage, d: &HoleDetection, path: &Path) -> Result<(), 
 //# all images.
 /// Runs `detect` over the images.
 pub fn run(args: DetectArgs) -> Result<ExitCode, CliError> {
-    let cfg = DetectorConfig::default();
+    let cfg = config(&args)?;
     let limits = super::decode_limits()?;
     let mut failed = 0usize;
     let overlays = match &args.overlay {
@@ -181,7 +376,20 @@ pub fn run(args: DetectArgs) -> Result<ExitCode, CliError> {
                 let t0 = Instant::now();
                 let r = detect::detect(&img, args.method, &cfg);
                 let ms = t0.elapsed().as_secs_f64() * 1e3;
-                let d = r.map_err(|e| e.to_string())?;
+                let d = match r {
+                    Ok(d) => d,
+                    Err(e) => {
+                        // The overlay shows the candidates the detector saw, numbered as in
+                        // the message.
+                        if let (Some(paths), Some(cands)) = (&overlays, candidates_of(&e)) {
+                            let p = &paths[k];
+                            write_candidates(&img, cands, p).map_err(|w| {
+                                format!("{e}; cannot write overlay {}: {w}", p.display())
+                            })?;
+                        }
+                        return Err(e.to_string());
+                    }
+                };
                 if let Some(paths) = &overlays {
                     let p = &paths[k];
                     write_overlay(&img, &d, p)

@@ -28,6 +28,7 @@ pub mod ellipse;
 pub mod geometric;
 pub mod hough;
 pub mod saliency;
+pub mod select;
 pub mod snake;
 pub mod subpixel;
 mod sym3;
@@ -36,6 +37,7 @@ pub mod voting;
 
 pub use conic::ConicError;
 pub use ellipse::Ellipse;
+pub use select::{Candidate, Polarity, Verdict};
 
 use crate::image::GreyImage;
 use crate::units::{PixelPoint, Pixels, Radians};
@@ -136,10 +138,12 @@ pub enum DetectError {
         max: u16,
     },
     /// No region large and elliptic enough to be the hole.
-    #[error("no hole found: {reason}")]
+    #[error("no hole found: {reason}{}", select::CandidateList(candidates))]
     NoHole {
         /// What was missing.
         reason: String,
+        /// The salient blobs seen, each with the selection test it failed.
+        candidates: Vec<Candidate>,
     },
     /// The hole touches or crosses the border of the image or region.
     #[error("the hole is cut by the image/region border (ellipse at u={u:.1}, v={v:.1} px reaches the edge)")]
@@ -149,11 +153,14 @@ pub enum DetectError {
         /// Approximate centre row (px, full image).
         v: f64,
     },
-    /// More than one hole-like region: which one is meant is ambiguous.
-    #[error("{count} hole candidates found where one was expected (use find_hole_regions / detect_in_region)")]
+    /// More than one hole-like region passes the selection: which one is meant is
+    /// ambiguous.
+    #[error("{count} hole candidates found where one was expected (give the expected radius, polarity or position, or use find_hole_regions / detect_in_region){}", select::CandidateList(candidates))]
     SeveralCandidates {
-        /// Number of candidates.
+        /// Number of kept candidates.
         count: usize,
+        /// Every salient blob seen, kept or with the test it failed.
+        candidates: Vec<Candidate>,
     },
     /// The region of interest is empty or outside the image.
     #[error("region {u0},{v0} {width}x{height} px is empty or outside the {image_width}x{image_height} image")]
@@ -235,6 +242,40 @@ pub struct DetectorParams {
     pub several_ratio: f64,
     /// At most this many edge points enter the Hough transform (default 240).
     pub hough_max_points: usize,
+    /// Polarity of the hole against its surround (default dark: the bore under coaxial
+    /// light). Blobs of the other polarity are not candidates.
+    pub polarity: Polarity,
+    /// Expected semi-major axis of the hole, `[min, max]` px (tolerance included; see
+    /// [`DetectorParams::expected_radius`]); `None`: any radius from `min_radius_px`.
+    pub radius_range_px: Option<[f64; 2]>,
+    /// Smallest axis ratio b/a of a candidate (default 0.3; the cosine of the largest
+    /// tilt the hole may have). (0, 1].
+    pub min_axis_ratio: f64,
+    /// A position (full-image px) near which the hole must be, with `near_radius_px`;
+    /// `None`: the image centre (the camera TCP).
+    pub near_px: Option<[f64; 2]>,
+    /// Largest distance of the hole's centre from `near_px` (px); `None`: no test.
+    pub near_radius_px: Option<f64>,
+}
+
+impl DetectorParams {
+    /// The radius range of a hole of diameter `diameter_mm` seen at `k_x`, `k_y` (mm/px),
+    /// widened by the relative `tolerance` and, for the lower end, by the cosine of the
+    /// largest tilt `max_tilt_rad`: `[min(r_u, r_v) cos(tilt) (1 - tol), max(r_u, r_v)
+    /// (1 + tol)]` with `r_u = d / (2 k_x)`, `r_v = d / (2 k_y)`.
+    pub fn expected_radius(
+        diameter_mm: f64,
+        k_x: f64,
+        k_y: f64,
+        tolerance: f64,
+        max_tilt_rad: f64,
+    ) -> [f64; 2] {
+        let (ru, rv) = (0.5 * diameter_mm / k_x, 0.5 * diameter_mm / k_y);
+        [
+            ru.min(rv) * max_tilt_rad.cos() * (1.0 - tolerance),
+            ru.max(rv) * (1.0 + tolerance),
+        ]
+    }
 }
 
 impl Default for DetectorParams {
@@ -261,6 +302,11 @@ impl Default for DetectorParams {
             min_contrast: 0.04,
             several_ratio: 0.25,
             hough_max_points: 240,
+            polarity: Polarity::Dark,
+            radius_range_px: None,
+            min_axis_ratio: 0.3,
+            near_px: None,
+            near_radius_px: None,
         }
     }
 }
@@ -383,6 +429,28 @@ impl DetectorConfig {
                 p.hough_max_points,
                 "must be 12..=2000",
             ));
+        }
+        if let Some([lo, hi]) = p.radius_range_px {
+            if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo) {
+                return Err(bad(
+                    "radius_range_px",
+                    format!("[{lo}, {hi}]"),
+                    "must be finite with 0 <= min < max",
+                ));
+            }
+        }
+        if !(p.min_axis_ratio > 0.0 && p.min_axis_ratio <= 1.0) {
+            return Err(bad("min_axis_ratio", p.min_axis_ratio, "must be in (0, 1]"));
+        }
+        if let Some([u, v]) = p.near_px {
+            if !(u.is_finite() && v.is_finite()) {
+                return Err(bad("near_px", format!("[{u}, {v}]"), "must be finite"));
+            }
+        }
+        if let Some(r) = p.near_radius_px {
+            if !pos(r) {
+                return Err(bad("near_radius_px", r, "must be finite and > 0"));
+            }
         }
         Ok(Self { p })
     }
@@ -525,6 +593,8 @@ struct Blob {
     /// The blob touches the border and its inner contour is an elliptic arc: a hole cut by
     /// the border.
     cut_hole: bool,
+    /// Darker or brighter than the surface level.
+    polarity: Polarity,
 }
 
 /// The downsampled image, saliency binary and its blobs.
@@ -553,8 +623,42 @@ fn is_hole_like(fit: &Ellipse, pts: &[[f64; 2]], area: f64, cfg: &DetectorConfig
     (0.6..=1.6).contains(&ratio) && fit.b / fit.a >= 0.3 && frac >= 0.5
 }
 
-/// Outer contours of a binary image that are large enough, largest first, classified.
-fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
+/// The polarity of a blob: the sign of the mean deviation from the surface level `iref` of
+/// the downsampled image 2 px inside its contour (towards the contour's mean point).
+fn blob_polarity(c: &contours::Contour, ds: &saliency::FloatImage, iref: f32) -> Polarity {
+    let n = c.points.len() as f64;
+    let (mu, mv) = c.points.iter().fold((0.0, 0.0), |(a, b), p| {
+        (a + f64::from(p[0]) / n, b + f64::from(p[1]) / n)
+    });
+    let mut sum = 0.0f64;
+    for p in &c.points {
+        let (u, v) = (f64::from(p[0]), f64::from(p[1]));
+        let (du, dv) = (mu - u, mv - v);
+        let d = (du * du + dv * dv).sqrt().max(1e-9);
+        let k = (2.0 / d).min(1.0);
+        let (x, y) = ((u + k * du).round(), (v + k * dv).round());
+        let (x, y) = (
+            (x.max(0.0) as usize).min(ds.width - 1),
+            (y.max(0.0) as usize).min(ds.height - 1),
+        );
+        sum += f64::from(ds.data[y * ds.width + x] - iref);
+    }
+    if sum > 0.0 {
+        Polarity::Bright
+    } else {
+        Polarity::Dark
+    }
+}
+
+/// Outer contours of a binary image that are large enough, largest first, classified;
+/// their polarity is `known`, or measured ([`blob_polarity`]).
+fn find_blobs(
+    binary: &ByteImage,
+    cfg: &DetectorConfig,
+    ds: &saliency::FloatImage,
+    iref: f32,
+    known: Option<Polarity>,
+) -> Vec<Blob> {
     let f = cfg.p.downsample as f64;
     let r_min = cfg.p.min_radius_px / f;
     let min_area = std::f64::consts::PI * r_min * r_min;
@@ -590,6 +694,7 @@ fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
                                 >= 0.6 * inner.len() as f64
                     })
             };
+            let polarity = known.unwrap_or_else(|| blob_polarity(&c, ds, iref));
             Some(Blob {
                 contour: c,
                 area,
@@ -597,6 +702,7 @@ fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
                 fit,
                 hole_like,
                 cut_hole,
+                polarity,
             })
         })
         .collect();
@@ -609,14 +715,57 @@ fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
 fn stage1(img: &GreyImage, cfg: &DetectorConfig) -> Result<Stage1, DetectError> {
     let (ds, range) = saliency::downsample_with_range(img, cfg.p.downsample);
     check_range(&range, img, cfg)?;
+    let range_lo_hi = (range.min, range.max);
     //= spec/detector.md#saliency
     //# The saliency map MUST be normalised to integers 0..=255 and thresholded with the
     //# fixed threshold `T_s`.
-    let map = saliency::frequency_tuned(&ds);
+    let (map, iref) = saliency::frequency_tuned_with_reference(&ds);
     let binary = threshold::fixed(&map, cfg.p.t_s);
-    Ok(Stage1 {
-        blobs: find_blobs(&binary, cfg),
-    })
+    //= spec/detector.md#choosing-the-hole
+    //# When the salient pixels hold both pixels darker than the reference level by more than
+    //# half the saliency threshold's deviation and pixels brighter by as much, the dark and
+    //# the bright salient pixels MUST be taken as separate regions.
+    // The full-resolution range bounds the downsampled one (no extra pass).
+    let (lo, hi) = (f32::from(range_lo_hi.0), f32::from(range_lo_hi.1));
+    let thr = 0.5 * (iref - lo).max(hi - iref) * f32::from(cfg.p.t_s) / 255.0;
+    let (mut dark, mut bright) = (false, false);
+    for (&b, &x) in binary.data.iter().zip(&ds.data) {
+        if b != 0 {
+            dark |= x < iref - thr;
+            bright |= x > iref + thr;
+        }
+    }
+    let blobs = if dark && bright {
+        let split = |want_dark: bool| ByteImage {
+            width: binary.width,
+            height: binary.height,
+            data: binary
+                .data
+                .iter()
+                .zip(&ds.data)
+                .map(|(&b, &x)| {
+                    if b != 0 && ((x < iref) == want_dark) {
+                        255
+                    } else {
+                        0
+                    }
+                })
+                .collect(),
+        };
+        let mut blobs = find_blobs(&split(true), cfg, &ds, iref, Some(Polarity::Dark));
+        blobs.extend(find_blobs(
+            &split(false),
+            cfg,
+            &ds,
+            iref,
+            Some(Polarity::Bright),
+        ));
+        blobs.sort_by(|a, b| b.area.total_cmp(&a.area));
+        blobs
+    } else {
+        find_blobs(&binary, cfg, &ds, iref, None)
+    };
+    Ok(Stage1 { blobs })
 }
 
 /// The approximate centre (full-resolution px) of a blob: its ellipse fit's centre, or the
@@ -635,28 +784,107 @@ fn blob_centre(b: &Blob, f: usize) -> [f64; 2] {
     [ds_to_full(u, f), ds_to_full(v, f)]
 }
 
+/// The verdict of the selection on one blob (spec/detector.md, "Choosing the hole"),
+/// `hole_like` aside: border, fit, polarity, radius, axis ratio, position.
+fn verdict(b: &Blob, cfg: &DetectorConfig, origin: [f64; 2], dims: [usize; 2]) -> Verdict {
+    let f = cfg.p.downsample as f64;
+    let Some(fit) = b.fit.as_ref().filter(|_| !b.touches_border) else {
+        return if b.touches_border {
+            Verdict::TouchesBorder
+        } else {
+            Verdict::NotElliptic
+        };
+    };
+    if !cfg.p.polarity.admits(b.polarity) {
+        return Verdict::WrongPolarity;
+    }
+    let (a, bb) = (fit.a * f, fit.b * f);
+    if let Some([min_px, max_px]) = cfg.p.radius_range_px {
+        if !(a >= min_px && a <= max_px) {
+            return Verdict::RadiusOutOfRange { min_px, max_px };
+        }
+    }
+    if bb < cfg.p.min_axis_ratio * a {
+        return Verdict::TooElongated {
+            min_ratio: cfg.p.min_axis_ratio,
+        };
+    }
+    if let Some(max_px) = cfg.p.near_radius_px {
+        let near = match cfg.p.near_px {
+            Some([u, v]) => PixelPoint::new(u, v),
+            None => PixelPoint::image_centre(dims[0], dims[1]),
+        };
+        let [u, v] = blob_centre(b, cfg.p.downsample);
+        let c = PixelPoint::new(u + origin[0], v + origin[1]);
+        if c.distance(near).0 > max_px {
+            return Verdict::TooFar { near, max_px };
+        }
+    }
+    Verdict::Kept
+}
+
+/// The candidate report of a blob.
+fn candidate(b: &Blob, cfg: &DetectorConfig, origin: [f64; 2], verdict: Verdict) -> Candidate {
+    let f = cfg.p.downsample as f64;
+    let [u, v] = blob_centre(b, cfg.p.downsample);
+    let r = (b.area / std::f64::consts::PI).sqrt() * f;
+    let (semi_axes, angle) = match (&b.fit, b.touches_border) {
+        (Some(e), false) => ([Pixels(e.a * f), Pixels(e.b * f)], e.angle),
+        _ => ([Pixels(r), Pixels(r)], 0.0),
+    };
+    Candidate {
+        center: PixelPoint::new(u + origin[0], v + origin[1]),
+        semi_axes,
+        angle: Radians(angle),
+        polarity: b.polarity,
+        verdict,
+    }
+}
+
 /// Picks the single hole blob of a stage-1 result, or the error that says why not.
 ///
-/// The hole is the largest hole-like blob; when there is none, the largest blob that does
-/// not touch the border (its contour may be disturbed by dust or burrs: the voting decides).
+/// The hole is the largest hole-like blob that passes the selection; when there is none,
+/// the largest blob that passes it (its contour may be disturbed by dust or burrs: the
+/// voting decides).
+//= spec/detector.md#choosing-the-hole
+//# A candidate MUST be rejected when its polarity is not the configured one (dark by
+//# default), when its semi-major axis lies outside the configured radius range, when its
+//# axis ratio is below `min_axis_ratio`, or when its centre is farther than `near_radius_px`
+//# from `near_px` (the image centre by default).
+//= spec/detector.md#choosing-the-hole
+//# When no candidate or more than one passes, the error MUST list every salient blob with its
+//# centre, semi-axes, polarity and the test it failed or that it was kept.
 fn single_blob<'a>(
     s1: &'a Stage1,
     cfg: &DetectorConfig,
     origin: [f64; 2],
+    dims: [usize; 2],
 ) -> Result<&'a Blob, DetectError> {
     let f = cfg.p.downsample;
-    let chosen = s1.blobs.iter().find(|b| b.hole_like).or_else(|| {
+    let verdicts: Vec<Verdict> = s1
+        .blobs
+        .iter()
+        .map(|b| verdict(b, cfg, origin, dims))
+        .collect();
+    let passes = |k: usize| verdicts[k] == Verdict::Kept;
+    let chosen = (0..s1.blobs.len())
+        .find(|&k| passes(k) && s1.blobs[k].hole_like)
+        .or_else(|| (0..s1.blobs.len()).find(|&k| passes(k)));
+    let report = |kept: &dyn Fn(usize) -> Verdict| -> Vec<Candidate> {
         s1.blobs
             .iter()
-            .find(|b| !b.touches_border && b.fit.is_some())
-    });
+            .enumerate()
+            .map(|(k, b)| candidate(b, cfg, origin, kept(k)))
+            .collect()
+    };
     //= spec/detector.md#failures
     //# A hole whose fitted ellipse reaches the border of the image or region MUST be
     //# reported as cut by the border, not fitted.
-    let cut = s1
-        .blobs
-        .iter()
-        .find(|b| b.cut_hole && chosen.is_none_or(|c| b.area >= c.area));
+    let cut = s1.blobs.iter().find(|b| {
+        b.cut_hole
+            && cfg.p.polarity.admits(b.polarity)
+            && chosen.is_none_or(|c| b.area >= s1.blobs[c].area)
+    });
     if let Some(b) = cut {
         let [u, v] = blob_centre(b, f);
         return Err(DetectError::CutByBorder {
@@ -670,23 +898,43 @@ fn single_blob<'a>(
     let Some(first) = chosen else {
         return Err(DetectError::NoHole {
             reason: format!(
-                "no elliptic salient region of radius >= {} px above T_s = {}",
+                "no elliptic salient region of radius >= {} px above T_s = {} passes the selection",
                 cfg.p.min_radius_px, cfg.p.t_s
             ),
+            candidates: report(&|k| {
+                if verdicts[k] == Verdict::Kept {
+                    Verdict::NotElliptic
+                } else {
+                    verdicts[k]
+                }
+            }),
         });
     };
     //= spec/detector.md#failures
     //# When a second hole-like region of at least `several_ratio` of the largest one's area
     //# is present, `detect` MUST fail with "several candidates".
-    let count = s1
-        .blobs
-        .iter()
-        .filter(|b| b.hole_like && b.area >= cfg.p.several_ratio * first.area)
-        .count();
+    let first_area = s1.blobs[first].area;
+    let kept = |k: usize| {
+        passes(k) && s1.blobs[k].hole_like && s1.blobs[k].area >= cfg.p.several_ratio * first_area
+    };
+    let count = (0..s1.blobs.len()).filter(|&k| kept(k)).count();
     if count > 1 {
-        return Err(DetectError::SeveralCandidates { count });
+        return Err(DetectError::SeveralCandidates {
+            count,
+            candidates: report(&|k| {
+                if kept(k) {
+                    Verdict::Kept
+                } else if passes(k) && s1.blobs[k].hole_like {
+                    Verdict::Small
+                } else if passes(k) {
+                    Verdict::NotElliptic
+                } else {
+                    verdicts[k]
+                }
+            }),
+        });
     }
-    Ok(first)
+    Ok(&s1.blobs[first])
 }
 
 /// Fails when the ellipse reaches within one pixel of the image edge.
@@ -734,7 +982,7 @@ fn saliency_snake(
     origin: [f64; 2],
 ) -> Result<(Ellipse, f64, f64), DetectError> {
     let s1 = stage1(img, cfg)?;
-    let blob = single_blob(&s1, cfg, origin)?;
+    let blob = single_blob(&s1, cfg, origin, [img.width(), img.height()])?;
     let f = cfg.p.downsample;
     let pts = blob.contour.points_f64();
     //= spec/detector.md#voting
@@ -751,6 +999,7 @@ fn saliency_snake(
     )
     .ok_or_else(|| DetectError::NoHole {
         reason: "no six contour points of the salient region determine an ellipse".into(),
+        candidates: Vec::new(),
     })?;
     let init = v
         .ellipse
@@ -858,6 +1107,7 @@ fn least_squares(
     let binary =
         otsu_binary(&bytes, img.width(), img.height()).ok_or_else(|| DetectError::NoHole {
             reason: "Otsu threshold found a single grey level".into(),
+            candidates: Vec::new(),
         })?;
     let cs = contours::find_contours(&binary);
     let best = cs
@@ -866,6 +1116,7 @@ fn least_squares(
         .max_by(|a, b| a.area().total_cmp(&b.area()))
         .ok_or_else(|| DetectError::NoHole {
             reason: "Otsu segmentation has no region".into(),
+            candidates: Vec::new(),
         })?;
     let r = (best.area() / std::f64::consts::PI).sqrt();
     if r < cfg.p.min_radius_px {
@@ -874,6 +1125,7 @@ fn least_squares(
                 "largest Otsu region has radius {r:.1} px < {} px",
                 cfg.p.min_radius_px
             ),
+            candidates: Vec::new(),
         });
     }
     let pts = best.points_f64();
@@ -912,6 +1164,7 @@ fn hough(
         .collect();
     let binary = otsu_binary(&bytes, ds.width, ds.height).ok_or_else(|| DetectError::NoHole {
         reason: "Otsu threshold found a single grey level".into(),
+        candidates: Vec::new(),
     })?;
     let mut pts: Vec<[f64; 2]> = Vec::new();
     let mut on_border: Vec<bool> = Vec::new();
@@ -928,6 +1181,7 @@ fn hough(
     let r = hough::detect(&pts, a_min, a_max, cfg.p.hough_max_points, 8).ok_or_else(|| {
         DetectError::NoHole {
             reason: "no ellipse in the Hough accumulator".into(),
+            candidates: Vec::new(),
         }
     })?;
     // Voters from contours that touch the border: the arc of a hole cut by the border.
@@ -1064,7 +1318,7 @@ pub fn find_hole_regions(
     let mut out: Vec<HoleCandidate> = s1
         .blobs
         .iter()
-        .filter(|b| b.hole_like)
+        .filter(|b| b.hole_like && cfg.p.polarity.admits(b.polarity))
         .map(|b| {
             let (mut u0, mut v0, mut u1, mut v1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
             for p in &b.contour.points {

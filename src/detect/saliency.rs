@@ -406,6 +406,11 @@ fn round_to_level(y: f32) -> u8 {
 //# of the pixels on every second row and column, mapped linearly so that the smallest value is 0
 //# and the largest 255, rounded to the nearest integer (a constant image gives an all-zero map).
 pub fn frequency_tuned(img: &FloatImage) -> ByteImage {
+    frequency_tuned_with_reference(img).0
+}
+
+/// [`frequency_tuned`] and the reference level `I_ref` it used ([`reference_level`]).
+pub fn frequency_tuned_with_reference(img: &FloatImage) -> (ByteImage, f32) {
     super::avx2::with_avx2(
         #[inline(always)]
         || frequency_tuned_impl(img),
@@ -413,7 +418,7 @@ pub fn frequency_tuned(img: &FloatImage) -> ByteImage {
 }
 
 #[inline(always)]
-fn frequency_tuned_impl(img: &FloatImage) -> ByteImage {
+fn frequency_tuned_impl(img: &FloatImage) -> (ByteImage, f32) {
     let mean = reference_level_impl(img);
     let s = blur_impl(img, |x| (x - mean).abs()).data;
     let (lo, hi) = s
@@ -427,11 +432,14 @@ fn frequency_tuned_impl(img: &FloatImage) -> ByteImage {
     } else {
         vec![0; s.len()]
     };
-    ByteImage {
-        width: img.width,
-        height: img.height,
-        data,
-    }
+    (
+        ByteImage {
+            width: img.width,
+            height: img.height,
+            data,
+        },
+        mean,
+    )
 }
 
 #[cfg(test)]
@@ -547,7 +555,11 @@ mod tests {
             // The public functions run the AVX2 copy where the CPU has it; the `_impl`
             // functions called directly are the baseline build.
             assert_eq!(reference_level(&img), reference_level_impl(&img), "{w}x{h}");
-            assert_eq!(frequency_tuned(&img), frequency_tuned_impl(&img), "{w}x{h}");
+            assert_eq!(
+                frequency_tuned(&img),
+                frequency_tuned_impl(&img).0,
+                "{w}x{h}"
+            );
         }
     }
 
