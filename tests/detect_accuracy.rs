@@ -472,3 +472,229 @@ fn diagnose_real_surfaces() {
         }
     }
 }
+
+#[test]
+#[ignore = "diagnosis: per-seed errors of one real-surface category (DIAG_CAT)"]
+fn diagnose_real_surface_seeds() {
+    use drillvision::sim::reference_case_spec;
+    let want = std::env::var("DIAG_CAT").unwrap_or_else(|_| "RingLight".into());
+    let cat = Category::REAL_SURFACES
+        .into_iter()
+        .find(|c| format!("{c:?}") == want)
+        .expect("DIAG_CAT names a real-surface category");
+    let cfg = DetectorConfig::default();
+    for s in 100..120 {
+        let spec = reference_case_spec(cat, s);
+        let r = spec.render().unwrap();
+        let t = r.holes[0].ellipse;
+        match detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg) {
+            Ok(d) => eprintln!(
+                "seed {s}: du={:+.4} dv={:+.4} a={:.3}/{:.3} b={:.3}/{:.3} rms={:.3} inl={:.3} {:?}",
+                d.center.u - t.centre.u,
+                d.center.v - t.centre.v,
+                d.semi_major.0,
+                t.semi_major.0,
+                d.semi_minor.0,
+                t.semi_minor.0,
+                d.rms_px.0,
+                d.inlier_fraction,
+                spec.disturbances.surface
+            ),
+            Err(e) => eprintln!("seed {s}: {e}"),
+        }
+    }
+}
+
+/// A dark chamfer (the salient region is bore and ring: the first fit is the ring's outer
+/// edge) and a bright one (the first fit is the bore): both times the bore is measured and
+/// the ring's outer edge reported, concentric.
+//= spec/detector.md#chamfers-and-countersinks
+//= type=test
+//# The level `NEAR_PX` = 6 px inside the fitted edge MUST be compared with the bore's level at
+//# half the fitted ellipse's normalised radius, and when they differ by more than 0.15 of
+//# the edge's contrast the bore's edge MUST be measured where the median radial profile
+//# first crosses their mean level outwards from the bore.
+#[test]
+fn chamfered_bores_are_measured_on_the_bore() {
+    use drillvision::sim::reference_case_spec;
+    let cfg = DetectorConfig::default();
+    for seed in [101, 102] {
+        let spec = reference_case_spec(Category::Chamfer, seed);
+        let chamfer = spec.disturbances.surface.chamfer.unwrap();
+        // Seed 101: darker than the surface; 102: brighter.
+        assert_eq!(chamfer.level < spec.imaging.surface_level, seed == 101);
+        let r = spec.render().unwrap();
+        let t = r.holes[0].ellipse;
+        let d = detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg).unwrap();
+        assert!(d.center.distance(t.centre).0 < 0.02, "{seed}: {d:?}");
+        assert!(
+            (d.semi_major.0 - t.semi_major.0).abs() < 0.05,
+            "{seed}: {d:?} {t:?}"
+        );
+        assert!(
+            (d.semi_minor.0 - t.semi_minor.0).abs() < 0.05,
+            "{seed}: {d:?} {t:?}"
+        );
+        let o = d.outer_edge.expect("the chamfer's outer edge is reported");
+        let want = t.semi_major.0 * chamfer.outer_scale;
+        assert!(
+            (o.semi_major.0 - want).abs() < 0.2,
+            "{seed}: {o:?} vs {want}"
+        );
+        assert!(o.concentricity.0 < 0.05, "{seed}: {o:?}");
+    }
+    // A plain hole has no second edge.
+    let r = reference_case(Category::Clean, 101).unwrap();
+    let d = detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg).unwrap();
+    assert_eq!(d.outer_edge, None);
+}
+
+/// The reported centre covariance against the scatter of the centre over noise draws of
+/// one hole, and larger on a partial rim (an occluder over 40 % of it) than on the whole.
+//= spec/detector.md#per-detection-uncertainty
+//= type=test
+//# The covariance of the centre MUST be the centre block of `s^2 (J^T J)^-1`, J the Jacobian of
+//# the inliers' distances with respect to the five ellipse parameters at the result and `s^2`
+//# the sum of their squared distances divided by their number less five.
+//= spec/detector.md#partial-rims
+//= type=test
+//# A hole whose final edge points, inliers of the robust fit, number less than
+//# `min_rim_fraction` of the final pass's normals MUST be refused as hidden, with its
+//# visible fraction in the error.
+#[test]
+fn centre_covariance_follows_the_scatter_and_grows_on_a_partial_rim() {
+    use drillvision::detect::{DetectError, DetectorParams};
+    use drillvision::image::BitDepth;
+    use drillvision::sim::{
+        render_reference_hole, DisturbanceConfig, HoleSpec, ImagingConfig, NoiseConfig, Occluder,
+        SurfaceConfig,
+    };
+    use drillvision::units::{Millimetres, MmPerPixel, PixelPoint, Radians};
+    let hole = HoleSpec {
+        diameter: Millimetres(2.4),
+        centre: PixelPoint::new(240.3, 180.6),
+        tilt: Radians(0.0),
+        tilt_axis: Radians(0.0),
+        k_x: MmPerPixel(0.02),
+        k_y: MmPerPixel(0.02),
+    };
+    let imaging = ImagingConfig {
+        noise: NoiseConfig {
+            full_well_electrons: None,
+            read_noise_dn: 6.0,
+        },
+        ..ImagingConfig::ideal(480, 360, BitDepth::Eight)
+    };
+    let imaging = ImagingConfig {
+        blur_sigma_px: 1.0,
+        ..imaging
+    };
+    let cfg = DetectorConfig::default();
+    let run = |surface: SurfaceConfig, seed: u64| {
+        let d = DisturbanceConfig {
+            surface,
+            ..Default::default()
+        };
+        let r = render_reference_hole(&hole, &d, &imaging, seed).unwrap();
+        detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg)
+    };
+    let full: Vec<_> = (0..12)
+        .map(|s| run(SurfaceConfig::default(), s).unwrap())
+        .collect();
+    let mean_u = full.iter().map(|d| d.center.u).sum::<f64>() / 12.0;
+    let scatter = (full
+        .iter()
+        .map(|d| (d.center.u - mean_u).powi(2))
+        .sum::<f64>()
+        / 11.0)
+        .sqrt();
+    let reported = (full
+        .iter()
+        .map(|d| d.center_cov_px2.unwrap()[0][0])
+        .sum::<f64>()
+        / 12.0)
+        .sqrt();
+    eprintln!("centre u: scatter {scatter:.5} px, reported sd {reported:.5} px");
+    // Correlated neighbouring points make the scatter larger than the reported sd, by a
+    // bounded factor.
+    assert!(reported > 0.0 && scatter / reported < 4.0 && scatter / reported > 0.5);
+    for d in &full {
+        let c = d.center_cov_px2.unwrap();
+        assert!((c[0][1] - c[1][0]).abs() < 1e-15 && c[0][0] > 0.0 && c[1][1] > 0.0);
+        assert!(d.rim_visible_fraction.unwrap() > 0.95);
+    }
+    let occluded = |f: f64| SurfaceConfig {
+        occluder: Some(Occluder {
+            direction: Radians(0.4),
+            covered_fraction: f,
+            level: 0.05,
+        }),
+        ..Default::default()
+    };
+    let part = run(occluded(0.4), 0).unwrap();
+    let vis = part.rim_visible_fraction.unwrap();
+    assert!((vis - 0.6).abs() < 0.06, "visible {vis}");
+    let (cp, cf) = (
+        part.center_cov_px2.unwrap(),
+        full[0].center_cov_px2.unwrap(),
+    );
+    assert!(
+        cp[0][0] + cp[1][1] > 1.5 * (cf[0][0] + cf[1][1]),
+        "{cp:?} vs {cf:?}"
+    );
+    // 70 % covered: refused, with the fraction seen.
+    let e = run(occluded(0.7), 0).unwrap_err();
+    assert!(
+        matches!(e, DetectError::RimHidden { visible_fraction, .. } if visible_fraction < 0.5)
+            || matches!(e, DetectError::NoHole { .. }),
+        "{e}"
+    );
+    // The same frame with a lower minimum is measured.
+    let low = DetectorConfig::new(DetectorParams {
+        min_rim_fraction: 0.2,
+        ..Default::default()
+    })
+    .unwrap();
+    let r = render_reference_hole(
+        &hole,
+        &DisturbanceConfig {
+            surface: occluded(0.7),
+            ..Default::default()
+        },
+        &imaging,
+        0,
+    )
+    .unwrap();
+    if let Ok(d) = detect::detect(&r.image, Method::SaliencySnakeSubpixel, &low) {
+        assert!(d.rim_visible_fraction.unwrap() < 0.5);
+    }
+}
+
+/// Two occluded frames of the sweep: seed 111's dark occluder fills more than half of the
+/// frame (the median is its level: found only with the 90th-percentile reference), seed
+/// 102's bright occluder pulls the snake off the rim (measured only from the voted ellipse).
+//= spec/detector.md#partial-rims
+//= type=test
+//# When no candidate passes and the polarity asked for is not bright, the stage MUST be run
+//# again with the 90th percentile of the downsampled image as the saliency's reference level.
+//= spec/detector.md#partial-rims
+//= type=test
+//# When the sub-pixel fit from the snake's ellipse sees less than `min_rim_fraction` of
+//# the rim, the stage MUST be run again from the voted ellipse, and the fit that sees
+//# more of the rim kept.
+#[test]
+fn occluded_rims_are_measured_on_their_visible_arc() {
+    use drillvision::sim::{reference_case_spec, rim_visible_fraction};
+    let cfg = DetectorConfig::default();
+    for seed in [111, 102] {
+        let spec = reference_case_spec(Category::Occluded, seed);
+        let r = spec.render().unwrap();
+        let t = r.holes[0].ellipse;
+        let want = rim_visible_fraction(&t, &r.disturbances.overlays);
+        let d = detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg)
+            .unwrap_or_else(|e| panic!("{seed}: {e}"));
+        assert!(d.center.distance(t.centre).0 < 0.1, "{seed}: {d:?}");
+        let vis = d.rim_visible_fraction.unwrap();
+        assert!((vis - want).abs() < 0.08, "{seed}: visible {vis} vs {want}");
+    }
+}

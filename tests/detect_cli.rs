@@ -32,7 +32,8 @@ fn write_images(
 //= type=test
 //# With `--format json`, `drillvision detect` MUST print, for each image, one line holding a JSON
 //# object with exactly the keys `image`, `method`, `center_px`, `semi_axes_px`, `angle_rad`,
-//# `rms_px`, `elapsed_ms`, or exactly the keys `image` and `error`.
+//# `rms_px`, `center_cov_px2`, `rim_visible_fraction`, `outer_edge`, `elapsed_ms`, or exactly
+//# the keys `image` and `error`.
 //= spec/detector.md#cli
 //= type=test
 //# When any image fails, `drillvision detect` MUST exit with a non-zero status after processing
@@ -66,10 +67,13 @@ fn json_lines_follow_the_contract() {
         keys(&lines[1]),
         [
             "angle_rad",
+            "center_cov_px2",
             "center_px",
             "elapsed_ms",
             "image",
             "method",
+            "outer_edge",
+            "rim_visible_fraction",
             "rms_px",
             "semi_axes_px"
         ]
@@ -98,9 +102,16 @@ fn json_lines_follow_the_contract() {
             snap[k][i] = serde_json::json!((x * 1e3).round() / 1e3);
         }
     }
-    for k in ["angle_rad", "rms_px"] {
+    for k in ["angle_rad", "rms_px", "rim_visible_fraction"] {
         let x = snap[k].as_f64().unwrap();
         snap[k] = serde_json::json!((x * 1e3).round() / 1e3);
+    }
+    // The covariance to 3 significant digits (px^2).
+    for i in 0..2 {
+        for j in 0..2 {
+            let x = snap["center_cov_px2"][i][j].as_f64().unwrap();
+            snap["center_cov_px2"][i][j] = serde_json::json!(format!("{x:.2e}"));
+        }
     }
     insta::assert_json_snapshot!("detect_json_line", snap);
 }

@@ -9,7 +9,9 @@
 //!
 //! With `--format json`, one JSON object per line per image, either
 //! `{"image": "...", "method": "...", "center_px": [u, v], "semi_axes_px": [a, b],
-//! "angle_rad": t, "rms_px": r, "elapsed_ms": ms}` or `{"image": "...", "error": "..."}`;
+//! "angle_rad": t, "rms_px": r, "center_cov_px2": [[uu, uv], [uv, vv]] | null,
+//! "rim_visible_fraction": f | null, "outer_edge": {...} | null, "elapsed_ms": ms}` or
+//! `{"image": "...", "error": "..."}`;
 //! the exit status is 1 after all images when any failed. `elapsed_ms` times the detection
 //! alone (decoding excluded). `--overlay` draws the fitted ellipse (red) and centre (green
 //! cross) on the image; with several images the file name gets `-<image stem>` before its
@@ -159,7 +161,18 @@ struct JsonOk<'a> {
     semi_axes_px: [f64; 2],
     angle_rad: f64,
     rms_px: f64,
+    center_cov_px2: Option<[[f64; 2]; 2]>,
+    rim_visible_fraction: Option<f64>,
+    outer_edge: Option<JsonOuter>,
     elapsed_ms: f64,
+}
+
+#[derive(serde::Serialize)]
+struct JsonOuter {
+    center_px: [f64; 2],
+    semi_axes_px: [f64; 2],
+    angle_rad: f64,
+    concentricity_px: f64,
 }
 
 #[derive(serde::Serialize)]
@@ -355,7 +368,8 @@ fn write_overlay(img: &GreyImage, d: &HoleDetection, path: &Path) -> Result<(), 
 //= spec/detector.md#cli
 //# With `--format json`, `drillvision detect` MUST print, for each image, one line holding a JSON
 //# object with exactly the keys `image`, `method`, `center_px`, `semi_axes_px`, `angle_rad`,
-//# `rms_px`, `elapsed_ms`, or exactly the keys `image` and `error`.
+//# `rms_px`, `center_cov_px2`, `rim_visible_fraction`, `outer_edge`, `elapsed_ms`, or exactly
+//# the keys `image` and `error`.
 //= spec/detector.md#cli
 //# When any image fails, `drillvision detect` MUST exit with a non-zero status after processing
 //# all images.
@@ -406,6 +420,14 @@ pub fn run(args: DetectArgs) -> Result<ExitCode, CliError> {
                     semi_axes_px: [d.semi_major.0, d.semi_minor.0],
                     angle_rad: d.angle.0,
                     rms_px: d.rms_px.0,
+                    center_cov_px2: d.center_cov_px2,
+                    rim_visible_fraction: d.rim_visible_fraction,
+                    outer_edge: d.outer_edge.map(|o| JsonOuter {
+                        center_px: [o.center.u, o.center.v],
+                        semi_axes_px: [o.semi_major.0, o.semi_minor.0],
+                        angle_rad: o.angle.0,
+                        concentricity_px: o.concentricity.0,
+                    }),
                     elapsed_ms: ms,
                 };
                 outln!("{}", serde_json::to_string(&line).map_err(CliError::failed)?);

@@ -36,6 +36,10 @@ pub struct RobustFit {
     pub inlier_fraction: f64,
     /// Per-point inlier flags, in input order.
     pub inliers: Vec<bool>,
+    /// Covariance of the centre `(cu, cv)` (px^2): the centre block of
+    /// `s^2 (J^T J)^-1` over the inliers at the result, `s^2` the sum of their squared
+    /// distances over their number less 5 (the points taken as independent).
+    pub center_cov_px2: [[f64; 2]; 2],
 }
 
 /// Options of the robust fit.
@@ -559,8 +563,31 @@ fn fit_robust_impl(
         ellipse: e,
         rms_px: rms,
         inlier_fraction: k as f64 / n as f64,
+        center_cov_px2: centre_covariance(&cur, &inliers, rms * rms * k as f64),
         inliers,
     })
+}
+
+/// The centre block of `s^2 (J^T J)^-1` over the inliers (`ss` their sum of squared
+/// distances, `s^2 = ss / (k - 5)`); NaN when the normal matrix is singular.
+//= spec/detector.md#per-detection-uncertainty
+//# The covariance of the centre MUST be the centre block of `s^2 (J^T J)^-1`, J the Jacobian of
+//# the inliers' distances with respect to the five ellipse parameters at the result and `s^2`
+//# the sum of their squared distances divided by their number less five.
+fn centre_covariance(cur: &Eval, inliers: &[bool], ss: f64) -> [[f64; 2]; 2] {
+    let k = inliers.iter().filter(|&&b| b).count();
+    let w: Vec<f64> = inliers.iter().map(|&b| if b { 1.0 } else { 0.0 }).collect();
+    let (jtj, _) = cur.normal_equations(&w);
+    let s2 = ss / (k as f64 - 5.0).max(1.0);
+    let col = |i: usize| {
+        let mut e = [0.0; 5];
+        e[i] = 1.0;
+        solve_spd(&jtj, &e)
+    };
+    match (col(0), col(1)) {
+        (Some(c0), Some(c1)) => [[s2 * c0[0], s2 * c1[0]], [s2 * c0[1], s2 * c1[1]]],
+        _ => [[f64::NAN; 2]; 2],
+    }
 }
 
 #[cfg(test)]

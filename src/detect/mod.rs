@@ -27,6 +27,7 @@ pub mod contours;
 pub mod ellipse;
 pub mod geometric;
 pub mod hough;
+pub mod rings;
 pub mod saliency;
 pub mod select;
 pub mod snake;
@@ -178,6 +179,18 @@ pub enum DetectError {
         /// Image height.
         image_height: usize,
     },
+    /// Too little of the rim is visible (an occluder over it) to measure the hole.
+    #[error("only {:.0} % of the rim of the hole at u={u:.1}, v={v:.1} px is visible; at least {:.0} % is needed (min_rim_fraction)", 100.0 * visible_fraction, 100.0 * minimum)]
+    RimHidden {
+        /// The visible fraction of the rim (edge points over normals).
+        visible_fraction: f64,
+        /// The configured minimum.
+        minimum: f64,
+        /// Approximate centre column (px, full image).
+        u: f64,
+        /// Approximate centre row (px, full image).
+        v: f64,
+    },
     /// An ellipse fit failed.
     #[error("ellipse fit failed in the {stage} stage: {source}")]
     Fit {
@@ -256,6 +269,9 @@ pub struct DetectorParams {
     pub near_px: Option<[f64; 2]>,
     /// Largest distance of the hole's centre from `near_px` (px); `None`: no test.
     pub near_radius_px: Option<f64>,
+    /// Smallest visible fraction of the rim (default 0.5): a hole whose fitted edge points
+    /// cover less of its rim is refused ([`DetectError::RimHidden`]). (0, 1].
+    pub min_rim_fraction: f64,
 }
 
 impl DetectorParams {
@@ -307,6 +323,7 @@ impl Default for DetectorParams {
             min_axis_ratio: 0.3,
             near_px: None,
             near_radius_px: None,
+            min_rim_fraction: 0.5,
         }
     }
 }
@@ -447,6 +464,13 @@ impl DetectorConfig {
                 return Err(bad("near_px", format!("[{u}, {v}]"), "must be finite"));
             }
         }
+        if !(p.min_rim_fraction > 0.0 && p.min_rim_fraction <= 1.0) {
+            return Err(bad(
+                "min_rim_fraction",
+                p.min_rim_fraction,
+                "must be in (0, 1]",
+            ));
+        }
         if let Some(r) = p.near_radius_px {
             if !pos(r) {
                 return Err(bad("near_radius_px", r, "must be finite and > 0"));
@@ -505,6 +529,32 @@ pub struct HoleDetection {
     pub inlier_fraction: f64,
     /// The method that produced it.
     pub method: Method,
+    /// A second edge concentric with the bore's (a chamfer's or countersink's outer edge,
+    /// or a ring reflection's), when the default method sees one; the ellipse above is then
+    /// the bore's edge.
+    pub outer_edge: Option<OuterEdge>,
+    /// The fraction of the rim seen (the sub-pixel method: inlier edge points over the
+    /// normals of its last pass; less than 1 when an occluder, dust or burrs hide part of it).
+    pub rim_visible_fraction: Option<f64>,
+    /// Covariance of the centre (px^2, `[[var_u, cov_uv], [cov_uv, var_v]]`) from the
+    /// sub-pixel method's robust fit (spec/detector.md, "Per-detection uncertainty"); `None`
+    /// for the other methods.
+    pub center_cov_px2: Option<[[f64; 2]; 2]>,
+}
+
+/// A second edge around the bore (see [`HoleDetection::outer_edge`]).
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OuterEdge {
+    /// Centre of its fitted ellipse (full-image px).
+    pub center: PixelPoint,
+    /// Semi-major axis.
+    pub semi_major: Pixels,
+    /// Semi-minor axis.
+    pub semi_minor: Pixels,
+    /// Angle of the major axis from +u towards +v.
+    pub angle: Radians,
+    /// Distance between its centre and the bore's (px): the concentricity of the two.
+    pub concentricity: Pixels,
 }
 
 impl HoleDetection {
@@ -531,12 +581,19 @@ impl HoleDetection {
             rms_px: Pixels(rms),
             inlier_fraction,
             method,
+            outer_edge: None,
+            rim_visible_fraction: None,
+            center_cov_px2: None,
         }
     }
 
     fn translated(mut self, du: f64, dv: f64) -> Self {
         self.center.u += du;
         self.center.v += dv;
+        if let Some(o) = &mut self.outer_edge {
+            o.center.u += du;
+            o.center.v += dv;
+        }
         self
     }
 }
@@ -600,6 +657,8 @@ struct Blob {
 /// The downsampled image, saliency binary and its blobs.
 struct Stage1 {
     blobs: Vec<Blob>,
+    /// Size of the downsampled image.
+    ds_dims: (usize, usize),
 }
 
 //= spec/detector.md#coordinates
@@ -626,17 +685,28 @@ fn is_hole_like(fit: &Ellipse, pts: &[[f64; 2]], area: f64, cfg: &DetectorConfig
 /// The polarity of a blob: the sign of the mean deviation from the surface level `iref` of
 /// the downsampled image 2 px inside its contour (towards the contour's mean point).
 fn blob_polarity(c: &contours::Contour, ds: &saliency::FloatImage, iref: f32) -> Polarity {
-    let n = c.points.len() as f64;
-    let (mu, mv) = c.points.iter().fold((0.0, 0.0), |(a, b), p| {
-        (a + f64::from(p[0]) / n, b + f64::from(p[1]) / n)
-    });
+    let pts = &c.points;
+    let n = pts.len();
+    // Signed area: the interior lies to the left of the traversal, (-dv, du), when positive.
+    let mut area2 = 0i64;
+    for i in 0..n {
+        let (p, q) = (pts[i], pts[(i + 1) % n]);
+        area2 += i64::from(p[0]) * i64::from(q[1]) - i64::from(q[0]) * i64::from(p[1]);
+    }
+    let side = if area2 >= 0 { 1.0 } else { -1.0 };
     let mut sum = 0.0f64;
-    for p in &c.points {
-        let (u, v) = (f64::from(p[0]), f64::from(p[1]));
-        let (du, dv) = (mu - u, mv - v);
-        let d = (du * du + dv * dv).sqrt().max(1e-9);
-        let k = (2.0 / d).min(1.0);
-        let (x, y) = ((u + k * du).round(), (v + k * dv).round());
+    for i in 0..n {
+        let (a, b) = (pts[(i + n - 2) % n], pts[(i + 2) % n]);
+        let (du, dv) = (f64::from(b[0] - a[0]), f64::from(b[1] - a[1]));
+        let len = du.hypot(dv);
+        if len == 0.0 {
+            continue;
+        }
+        let (nu, nv) = (-side * dv / len, side * du / len);
+        let (x, y) = (
+            (f64::from(pts[i][0]) + 2.0 * nu).round(),
+            (f64::from(pts[i][1]) + 2.0 * nv).round(),
+        );
         let (x, y) = (
             (x.max(0.0) as usize).min(ds.width - 1),
             (y.max(0.0) as usize).min(ds.height - 1),
@@ -713,13 +783,34 @@ fn find_blobs(
 /// Stage 1: the image is checked ([`check_range`]) and downsampled in one pass, then the
 /// saliency map is thresholded and its blobs classified.
 fn stage1(img: &GreyImage, cfg: &DetectorConfig) -> Result<Stage1, DetectError> {
+    stage1_at(img, cfg, None)
+}
+
+/// The reference level of the fallback saliency map: the 90th percentile of the downsampled
+/// image, the surface's level when a dark occluder fills more than half of the frame.
+const FALLBACK_PERCENTILE: f64 = 0.9;
+
+/// [`stage1`] with the saliency's reference level given (`None`: the median).
+fn stage1_at(
+    img: &GreyImage,
+    cfg: &DetectorConfig,
+    fallback: Option<()>,
+) -> Result<Stage1, DetectError> {
     let (ds, range) = saliency::downsample_with_range(img, cfg.p.downsample);
     check_range(&range, img, cfg)?;
     let range_lo_hi = (range.min, range.max);
     //= spec/detector.md#saliency
     //# The saliency map MUST be normalised to integers 0..=255 and thresholded with the
     //# fixed threshold `T_s`.
-    let (map, iref) = saliency::frequency_tuned_with_reference(&ds);
+    let (map, iref) = match fallback {
+        None => saliency::frequency_tuned_with_reference(&ds),
+        Some(()) => {
+            let mut v = ds.data.clone();
+            let k = ((v.len() - 1) as f64 * FALLBACK_PERCENTILE) as usize;
+            let (_, &mut level, _) = v.select_nth_unstable_by(k, f32::total_cmp);
+            (saliency::frequency_tuned_at(&ds, level), level)
+        }
+    };
     let binary = threshold::fixed(&map, cfg.p.t_s);
     //= spec/detector.md#choosing-the-hole
     //# When the salient pixels hold both pixels darker than the reference level by more than
@@ -765,7 +856,10 @@ fn stage1(img: &GreyImage, cfg: &DetectorConfig) -> Result<Stage1, DetectError> 
     } else {
         find_blobs(&binary, cfg, &ds, iref, None)
     };
-    Ok(Stage1 { blobs })
+    Ok(Stage1 {
+        blobs,
+        ds_dims: (ds.width, ds.height),
+    })
 }
 
 /// The approximate centre (full-resolution px) of a blob: its ellipse fit's centre, or the
@@ -841,6 +935,70 @@ fn candidate(b: &Blob, cfg: &DetectorConfig, origin: [f64; 2], verdict: Verdict)
     }
 }
 
+/// Six-point candidates of the voting on a partly visible rim, as a multiple of `M`.
+const PARTIAL_CANDIDATES_FACTOR: usize = 10;
+
+/// The fraction of 64 equal sectors of eccentric anomaly of `e` that hold a point within
+/// `eps` of it.
+fn arc_coverage(e: &Ellipse, pts: &[[f64; 2]], eps: f64) -> f64 {
+    let (s, c) = e.angle.sin_cos();
+    let mut bins = [false; 64];
+    for p in pts {
+        if e.sampson_distance(*p).abs() <= eps {
+            let (du, dv) = (p[0] - e.cu, p[1] - e.cv);
+            let (x, y) = ((c * du + s * dv) / e.a, (-s * du + c * dv) / e.b);
+            let t = y.atan2(x).rem_euclid(std::f64::consts::TAU);
+            bins[((t / std::f64::consts::TAU * 64.0) as usize).min(63)] = true;
+        }
+    }
+    bins.iter().filter(|&&b| b).count() as f64 / 64.0
+}
+
+/// The voted ellipse of a blob whose contour is only partly the hole's rim: the hole merged
+/// with a dark occluder that reaches the border, or cut by a bright one. The voting runs on
+/// the contour points off the border with `PARTIAL_CANDIDATES_FACTOR` times `M` candidates;
+/// the voted ellipse must lie inside the image, be large and round enough, and its voters
+/// must cover at least `min_rim_fraction` of its eccentric anomaly (64 sectors, a tenth
+/// less for the coarse contour).
+fn partial_vote(b: &Blob, s1: &Stage1, cfg: &DetectorConfig) -> Option<voting::Vote> {
+    let f = cfg.p.downsample as f64;
+    let (w, h) = (s1.ds_dims.0 as i32, s1.ds_dims.1 as i32);
+    let pts: Vec<[f64; 2]> = b
+        .contour
+        .points
+        .iter()
+        .filter(|p| p[0] > 0 && p[1] > 0 && p[0] < w - 1 && p[1] < h - 1)
+        .map(|p| [f64::from(p[0]), f64::from(p[1])])
+        .collect();
+    let eps = cfg.p.eps_d_px / f;
+    let limits = partial_limits(s1, cfg);
+    let v = voting::vote_constrained(
+        &pts,
+        eps,
+        PARTIAL_CANDIDATES_FACTOR * cfg.p.m_candidates,
+        cfg.p.seed,
+        &limits,
+    )?;
+    rim_covered(&v.ellipse, &pts, cfg).then_some(v)
+}
+
+/// The shape limits of a partial rim's voted ellipse (downsampled px).
+fn partial_limits(s1: &Stage1, cfg: &DetectorConfig) -> voting::Constraints {
+    let f = cfg.p.downsample as f64;
+    voting::Constraints {
+        min_b: cfg.p.min_radius_px / f,
+        min_ratio: cfg.p.min_axis_ratio,
+        bounds: [(s1.ds_dims.0 - 1) as f64, (s1.ds_dims.1 - 1) as f64],
+    }
+}
+
+/// True when the points within the vote tolerance of `e` cover at least
+/// `min_rim_fraction` less a tenth of its eccentric anomaly (the coarse contour's margin).
+fn rim_covered(e: &Ellipse, pts: &[[f64; 2]], cfg: &DetectorConfig) -> bool {
+    let eps = (cfg.p.eps_d_px / cfg.p.downsample as f64).max(1.0);
+    arc_coverage(e, pts, eps) >= cfg.p.min_rim_fraction - 0.1
+}
+
 /// Picks the single hole blob of a stage-1 result, or the error that says why not.
 ///
 /// The hole is the largest hole-like blob that passes the selection; when there is none,
@@ -859,7 +1017,7 @@ fn single_blob<'a>(
     cfg: &DetectorConfig,
     origin: [f64; 2],
     dims: [usize; 2],
-) -> Result<&'a Blob, DetectError> {
+) -> Result<(&'a Blob, Option<voting::Vote>), DetectError> {
     let f = cfg.p.downsample;
     let verdicts: Vec<Verdict> = s1
         .blobs
@@ -895,6 +1053,35 @@ fn single_blob<'a>(
     //= spec/detector.md#failures
     //# An image with no salient region of at least `min_radius_px` MUST be reported as having no
     //# hole.
+    // Partly visible rims: when no blob passes, the largest blob whose contour holds an
+    // elliptic arc that passes the selection.
+    let partial = if chosen.is_none() {
+        s1.blobs.iter().enumerate().find_map(|(k, b)| {
+            let arc = matches!(
+                verdicts[k],
+                Verdict::TouchesBorder | Verdict::NotElliptic | Verdict::Kept
+            ) && cfg.p.polarity.admits(b.polarity);
+            if !arc {
+                return None;
+            }
+            let v = partial_vote(b, s1, cfg)?;
+            let as_blob = Blob {
+                contour: b.contour.clone(),
+                area: b.area,
+                touches_border: false,
+                fit: Some(v.ellipse),
+                hole_like: true,
+                cut_hole: false,
+                polarity: b.polarity,
+            };
+            (verdict(&as_blob, cfg, origin, dims) == Verdict::Kept).then_some((k, v))
+        })
+    } else {
+        None
+    };
+    if let Some((k, v)) = partial {
+        return Ok((&s1.blobs[k], Some(v)));
+    }
     let Some(first) = chosen else {
         return Err(DetectError::NoHole {
             reason: format!(
@@ -934,7 +1121,7 @@ fn single_blob<'a>(
             }),
         });
     }
-    Ok(&s1.blobs[first])
+    Ok((&s1.blobs[first], None))
 }
 
 /// Fails when the ellipse reaches within one pixel of the image edge.
@@ -980,9 +1167,24 @@ fn saliency_snake(
     img: &GreyImage,
     cfg: &DetectorConfig,
     origin: [f64; 2],
-) -> Result<(Ellipse, f64, f64), DetectError> {
-    let s1 = stage1(img, cfg)?;
-    let blob = single_blob(&s1, cfg, origin, [img.width(), img.height()])?;
+    skip_snake_on_arcs: bool,
+) -> Result<(Ellipse, f64, f64, Ellipse), DetectError> {
+    let dims = [img.width(), img.height()];
+    let mut s1 = stage1(img, cfg)?;
+    //= spec/detector.md#partial-rims
+    //# When no candidate passes and the polarity asked for is not bright, the stage MUST be run
+    //# again with the 90th percentile of the downsampled image as the saliency's reference level.
+    if matches!(
+        single_blob(&s1, cfg, origin, dims),
+        Err(DetectError::NoHole { .. })
+    ) && cfg.p.polarity != Polarity::Bright
+    {
+        let again = stage1_at(img, cfg, Some(()))?;
+        if single_blob(&again, cfg, origin, dims).is_ok() {
+            s1 = again;
+        }
+    }
+    let (blob, partial) = single_blob(&s1, cfg, origin, dims)?;
     let f = cfg.p.downsample;
     let pts = blob.contour.points_f64();
     //= spec/detector.md#voting
@@ -991,12 +1193,33 @@ fn saliency_snake(
     //# `eps_d` of it, and keep the most-voted of `M` candidates.
     //= spec/detector.md#voting
     //# The same image, configuration and seed MUST give the same detection bit for bit.
-    let v = voting::vote(
-        &pts,
-        cfg.p.eps_d_px / f as f64,
-        cfg.p.m_candidates,
-        cfg.p.seed,
-    )
+    let mut arc_only = partial.is_some();
+    let v = match partial {
+        Some(v) => Some(v),
+        None => {
+            let v = voting::vote(
+                &pts,
+                cfg.p.eps_d_px / f as f64,
+                cfg.p.m_candidates,
+                cfg.p.seed,
+            );
+            // A blob that is not hole-like may be a rim cut by an occluder: when the vote's
+            // winner is not a plausible hole, the constrained vote of a partial rim.
+            let plausible = |w: &voting::Vote| {
+                partial_limits(&s1, cfg).admit(&w.ellipse) && rim_covered(&w.ellipse, &pts, cfg)
+            };
+            match v {
+                Some(w) if blob.hole_like || plausible(&w) => Some(w),
+                other => match partial_vote(blob, &s1, cfg) {
+                    Some(w) => {
+                        arc_only = true;
+                        Some(w)
+                    }
+                    None => other,
+                },
+            }
+        }
+    }
     .ok_or_else(|| DetectError::NoHole {
         reason: "no six contour points of the salient region determine an ellipse".into(),
         candidates: Vec::new(),
@@ -1005,6 +1228,11 @@ fn saliency_snake(
         .ellipse
         .scaled(f as f64, [(f as f64 - 1.0) / 2.0, (f as f64 - 1.0) / 2.0]);
     check_border(&init, img.width(), img.height(), origin)?;
+    if arc_only && skip_snake_on_arcs {
+        // A partial rim: the snake would follow the occluder's edge where the rim is
+        // hidden; the sub-pixel stage starts from the voted ellipse.
+        return Ok((init, f64::NAN, v.vote_fraction, init));
+    }
     //= spec/detector.md#snake
     //# The snake MUST start from the voted ellipse discretised on the full-resolution
     //# image and stop when fewer than `eps_n` points moved in an iteration.
@@ -1015,8 +1243,12 @@ fn saliency_snake(
     })?;
     check_border(&e, img.width(), img.height(), origin)?;
     let (rms, frac) = rms_and_inliers(&e, &s.points, cfg.p.eps_d_px);
-    Ok((e, rms, frac))
+    Ok((e, rms, frac, init))
 }
+
+/// The smallest distance (px) between the bore's edge and a concentric second edge for the
+/// two to be measured apart.
+const MIN_RING_GAP_PX: f64 = 8.0;
 
 /// Spacing of the normals of the sub-pixel passes before the last, in units of
 /// `subpixel_spacing_px`.
@@ -1039,13 +1271,20 @@ fn refine_subpixel(
     img: &GreyImage,
     start: Ellipse,
     cfg: &DetectorConfig,
-) -> Result<(Ellipse, f64, f64), DetectError> {
+    cap_px: f64,
+) -> Result<Refined, DetectError> {
     let opts = geometric::RobustOptions {
         tukey_c: cfg.p.tukey_c,
         ..Default::default()
     };
     let mut e = start;
-    let mut out = (start, f64::NAN, 0.0);
+    let mut out = Refined {
+        ellipse: start,
+        rms: f64::NAN,
+        inlier_fraction: 0.0,
+        visible: 0.0,
+        cov: [[f64::NAN; 2]; 2],
+    };
     for pass in 0..cfg.p.subpixel_passes {
         let search = if pass == 0 {
             cfg.p.subpixel_search_px
@@ -1058,8 +1297,8 @@ fn refine_subpixel(
         let spacing = cfg.p.subpixel_spacing_px * if last { 1.0 } else { COARSE_SPACING };
         let params = subpixel::SubpixelParams {
             spacing_px: spacing,
-            search_px: search,
-            window_px: cfg.p.subpixel_window_px,
+            search_px: search.min(cap_px),
+            window_px: cfg.p.subpixel_window_px.min(cap_px - 1.0),
         };
         let pts = subpixel::edge_points(img, &e, &params);
         let opts = geometric::RobustOptions {
@@ -1072,10 +1311,30 @@ fn refine_subpixel(
                 source,
             }
         })?;
+        let normals = ((e.perimeter() / spacing).round() as usize).max(16);
+        let inliers = fit.inliers.iter().filter(|&&i| i).count();
         e = fit.ellipse;
-        out = (e, fit.rms_px, fit.inlier_fraction);
+        out = Refined {
+            ellipse: e,
+            rms: fit.rms_px,
+            inlier_fraction: fit.inlier_fraction,
+            visible: (inliers as f64 / normals as f64).min(1.0),
+            cov: fit.center_cov_px2,
+        };
     }
     Ok(out)
+}
+
+/// The outcome of the sub-pixel stage.
+#[derive(Copy, Clone, Debug)]
+struct Refined {
+    ellipse: Ellipse,
+    rms: f64,
+    inlier_fraction: f64,
+    /// Inlier edge points over the normals of the last pass.
+    visible: f64,
+    /// Covariance of the centre (px^2).
+    cov: [[f64; 2]; 2],
 }
 
 /// Otsu binary of an 8-bit view of `values` (the minority class is the foreground).
@@ -1228,7 +1487,7 @@ fn detect_impl(
     }
     match method {
         Method::SaliencySnake => {
-            let (e, rms, frac) = saliency_snake(img, cfg, origin)?;
+            let (e, rms, frac, _) = saliency_snake(img, cfg, origin, false)?;
             Ok(HoleDetection::from_ellipse(e, rms, frac, method))
         }
         //= spec/detector.md#accuracy
@@ -1241,10 +1500,63 @@ fn detect_impl(
         //# The saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.05 px with
         //# burrs or dust and at most 0.02 px under heavy noise or extreme exposure.
         Method::SaliencySnakeSubpixel => {
-            let (e0, _, _) = saliency_snake(img, cfg, origin)?;
-            let (e, rms, frac) = refine_subpixel(img, e0, cfg)?;
+            let (e0, _, _, voted) = saliency_snake(img, cfg, origin, true)?;
+            let mut fit = refine_subpixel(img, e0, cfg, f64::INFINITY)?;
+            //= spec/detector.md#partial-rims
+            //# When the sub-pixel fit from the snake's ellipse sees less than `min_rim_fraction` of
+            //# the rim, the stage MUST be run again from the voted ellipse, and the fit that sees
+            //# more of the rim kept.
+            if fit.visible < cfg.p.min_rim_fraction && voted != e0 {
+                if let Ok(again) = refine_subpixel(img, voted, cfg, f64::INFINITY) {
+                    if again.visible > fit.visible {
+                        fit = again;
+                    }
+                }
+            }
+            let mut e = fit.ellipse;
             check_border(&e, img.width(), img.height(), origin)?;
-            Ok(HoleDetection::from_ellipse(e, rms, frac, method))
+            // Chamfers and countersinks: a second concentric edge (cheap test first).
+            let mut outer = None;
+            match rings::second_edge(img, &e, MIN_RING_GAP_PX) {
+                Some(rings::SecondEdge::Inside(rho)) => {
+                    let cap = 0.45 * (1.0 - rho) * e.b;
+                    if let Ok(fb) = refine_subpixel(img, rings::concentric(&e, rho), cfg, cap) {
+                        outer = Some(e);
+                        fit = fb;
+                        e = fb.ellipse;
+                    }
+                }
+                Some(rings::SecondEdge::Outside(rho)) => {
+                    let cap = 0.45 * (rho - 1.0) * e.b;
+                    if let Ok(fo) = refine_subpixel(img, rings::concentric(&e, rho), cfg, cap) {
+                        outer = Some(fo.ellipse);
+                    }
+                }
+                None => {}
+            }
+            //= spec/detector.md#partial-rims
+            //# A hole whose final edge points, inliers of the robust fit, number less than
+            //# `min_rim_fraction` of the final pass's normals MUST be refused as hidden, with its
+            //# visible fraction in the error.
+            if fit.visible < cfg.p.min_rim_fraction {
+                return Err(DetectError::RimHidden {
+                    visible_fraction: fit.visible,
+                    minimum: cfg.p.min_rim_fraction,
+                    u: e.cu + origin[0],
+                    v: e.cv + origin[1],
+                });
+            }
+            let mut d = HoleDetection::from_ellipse(e, fit.rms, fit.inlier_fraction, method);
+            d.rim_visible_fraction = Some(fit.visible);
+            d.center_cov_px2 = Some(fit.cov);
+            d.outer_edge = outer.map(|o| OuterEdge {
+                center: PixelPoint::new(o.cu, o.cv),
+                semi_major: Pixels(o.a),
+                semi_minor: Pixels(o.b),
+                angle: Radians(o.angle),
+                concentricity: Pixels((o.cu - e.cu).hypot(o.cv - e.cv)),
+            });
+            Ok(d)
         }
         Method::LeastSquares => least_squares(img, cfg, origin),
         Method::Hough => hough(img, cfg, origin),

@@ -417,9 +417,23 @@ pub fn frequency_tuned_with_reference(img: &FloatImage) -> (ByteImage, f32) {
     )
 }
 
+/// [`frequency_tuned`] with a given reference level instead of the median (the detector's
+/// fallback when an occluder, not the surface, fills most of the frame).
+pub fn frequency_tuned_at(img: &FloatImage, level: f32) -> ByteImage {
+    super::avx2::with_avx2(
+        #[inline(always)]
+        || frequency_tuned_level(img, level),
+    )
+}
+
 #[inline(always)]
 fn frequency_tuned_impl(img: &FloatImage) -> (ByteImage, f32) {
     let mean = reference_level_impl(img);
+    (frequency_tuned_level(img, mean), mean)
+}
+
+#[inline(always)]
+fn frequency_tuned_level(img: &FloatImage, mean: f32) -> ByteImage {
     let s = blur_impl(img, |x| (x - mean).abs()).data;
     let (lo, hi) = s
         .iter()
@@ -432,14 +446,11 @@ fn frequency_tuned_impl(img: &FloatImage) -> (ByteImage, f32) {
     } else {
         vec![0; s.len()]
     };
-    (
-        ByteImage {
-            width: img.width,
-            height: img.height,
-            data,
-        },
-        mean,
-    )
+    ByteImage {
+        width: img.width,
+        height: img.height,
+        data,
+    }
 }
 
 #[cfg(test)]

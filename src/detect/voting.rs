@@ -449,3 +449,82 @@ mod tests {
         assert!(vote(&[[0.0, 0.0]; 5], 1.0, 10, 1).is_none());
     }
 }
+
+/// Constraints on the candidates of [`vote_constrained`] (downsampled px).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Constraints {
+    /// Smallest semi-minor axis.
+    pub min_b: f64,
+    /// Smallest axis ratio b/a.
+    pub min_ratio: f64,
+    /// The ellipse's bounding box must lie within `[0, w] x [0, h]`.
+    pub bounds: [f64; 2],
+}
+
+impl Constraints {
+    /// True when `e` satisfies them.
+    pub fn admit(&self, e: &Ellipse) -> bool {
+        let [hu, hv] = e.half_extent();
+        e.b >= self.min_b
+            && e.b >= self.min_ratio * e.a
+            && e.cu - hu >= 0.0
+            && e.cv - hv >= 0.0
+            && e.cu + hu <= self.bounds[0]
+            && e.cv + hv <= self.bounds[1]
+    }
+}
+
+/// Six-point voting for a rim seen only in part (issue 14, spec/detector.md, "Partial
+/// rims"): the six points of each of `m` candidates are drawn from a window of a quarter of
+/// the (ordered) contour starting at a random point, so that they lie on one arc more often
+/// than six points drawn over the whole contour, and candidates that break `limits` (the
+/// thin ellipses that fit an occluder's straight edges) do not vote. The winner is refit to
+/// its voters, as in [`vote`].
+pub fn vote_constrained(
+    points: &[[f64; 2]],
+    eps_d: f64,
+    m: usize,
+    seed: u64,
+    limits: &Constraints,
+) -> Option<Vote> {
+    let n = points.len();
+    if n < 12 || m == 0 {
+        return None;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9A27_1A1E);
+    let win = (n / 4).max(6);
+    let mut best: Option<(Ellipse, usize)> = None;
+    let mut six = [[0.0; 2]; 6];
+    for _ in 0..m {
+        let start = rng.random_range(0..n);
+        for p in &mut six {
+            *p = points[(start + rng.random_range(0..win)) % n];
+        }
+        let Ok(e) = fit_ellipse_direct(&six) else {
+            continue;
+        };
+        if !limits.admit(&e) {
+            continue;
+        }
+        let votes = count_votes(&e, points, eps_d);
+        if best.as_ref().is_none_or(|(_, b)| votes > *b) {
+            best = Some((e, votes));
+        }
+    }
+    let (e, votes) = best?;
+    let is_voter = voter_test(&e, eps_d);
+    let voters: Vec<[f64; 2]> = points.iter().filter(|p| is_voter(**p)).copied().collect();
+    let (ellipse, votes) = match fit_ellipse_direct(&voters) {
+        Ok(r) if limits.admit(&r) && count_votes(&r, points, eps_d) >= votes => {
+            let v = count_votes(&r, points, eps_d);
+            (r, v)
+        }
+        _ => (e, votes),
+    };
+    Some(Vote {
+        ellipse,
+        votes,
+        vote_fraction: votes as f64 / n as f64,
+        candidates: m,
+    })
+}

@@ -298,7 +298,9 @@ pub fn detector_locator(
             centre: d.center,
             rms_px: d.rms_px.value(),
         })),
-        Err(DetectError::NoHole { .. }) | Err(DetectError::CutByBorder { .. }) => Ok(None),
+        Err(DetectError::NoHole { .. })
+        | Err(DetectError::CutByBorder { .. })
+        | Err(DetectError::RimHidden { .. }) => Ok(None),
         Err(e) => Err(e.to_string()),
     }
 }

@@ -87,6 +87,7 @@ pub(crate) fn detect_error(py: Python<'_>, e: DetectError) -> PyErr {
         DetectError::EmptyImage { .. } => ("EmptyImageError", "empty_image"),
         DetectError::Saturated { .. } => ("SaturatedImageError", "saturated"),
         DetectError::NoHole { .. } => ("NoHoleError", "no_hole"),
+        DetectError::RimHidden { .. } => ("NoHoleError", "rim_hidden"),
         DetectError::CutByBorder { .. } => ("HoleCutByBorderError", "cut_by_border"),
         DetectError::SeveralCandidates { .. } => ("SeveralHolesError", "several_candidates"),
         DetectError::Fit { .. } => ("FitError", "fit"),
@@ -134,10 +135,11 @@ impl Detection {
     fn method(&self) -> &'static str {
         self.d.method.name()
     }
-    /// Covariance of the centre, px^2: `None`, none of the detector's methods gives one.
+    /// Covariance of the centre, px^2, from the sub-pixel method's robust fit
+    /// (spec/detector.md, "Per-detection uncertainty"); `None` for the other methods.
     #[getter]
     fn covariance(&self) -> Option<[[f64; 2]; 2]> {
-        None
+        self.d.center_cov_px2
     }
     /// The detection as a dict with the keys of the CLI's JSON line (`method`, `center_px`,
     /// `semi_axes_px`, `angle_rad`, `rms_px`) plus `inlier_fraction` and `covariance`.
@@ -149,7 +151,7 @@ impl Detection {
         d.set_item("angle_rad", self.d.angle.0)?;
         d.set_item("rms_px", self.d.rms_px.0)?;
         d.set_item("inlier_fraction", self.d.inlier_fraction)?;
-        d.set_item("covariance", py.None())?;
+        d.set_item("covariance", self.d.center_cov_px2)?;
         Ok(d)
     }
     fn __repr__(&self) -> String {

@@ -29,7 +29,11 @@ def test_every_frame_is_detected_within_0_05_px_of_the_truth(frames):
         assert 80 < r.semi_axes_px[1] <= r.semi_axes_px[0] < 160
         assert -np.pi / 2 < r.angle_rad <= np.pi / 2
         assert 0 < r.rms_px < 1
-        assert r.covariance is None
+        # The centre's covariance from the robust fit: symmetric, positive, of the order of
+        # the squared sub-pixel scatter (README: 0.007-0.012 px RMS per category).
+        c = np.asarray(r.covariance)
+        assert c.shape == (2, 2) and c[0, 1] == c[1, 0]
+        assert 0 < c[0, 0] < 1e-3 and 0 < c[1, 1] < 1e-3, c
 
 
 def test_an_array_gives_the_file_s_result_and_the_cli_s_bit_for_bit(frames, cli):

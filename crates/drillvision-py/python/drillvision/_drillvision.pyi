@@ -41,7 +41,7 @@ class Detection:
         """The method that produced it."""
     @property
     def covariance(self) -> Optional[list[list[float]]]:
-        """Covariance of the centre, px^2: None, none of the detector's methods gives one."""
+        """Covariance of the centre, px^2, from the sub-pixel method's robust fit; None for the other methods."""
     def to_dict(self) -> dict[str, Any]:
         """The detection as a dict with the keys of the CLI's JSON line plus
         ``inlier_fraction`` and ``covariance``."""

@@ -14,7 +14,8 @@ class DrillVisionError(Exception):
 
 class DetectionError(DrillVisionError):
     """No hole was found; ``reason`` names why (``no_hole``, ``empty_image``, ``saturated``,
-    ``cut_by_border``, ``several_candidates``, ``fit``), one subclass per reason."""
+    ``cut_by_border``, ``several_candidates``, ``fit``; ``rim_hidden`` with
+    :class:`NoHoleError` when too little of the rim is visible), one subclass per reason."""
 
     reason: str
 
