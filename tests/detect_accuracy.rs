@@ -698,3 +698,98 @@ fn occluded_rims_are_measured_on_their_visible_arc() {
         assert!((vis - want).abs() < 0.08, "{seed}: visible {vis} vs {want}");
     }
 }
+
+/// The rows of README.md's real-surface table: label start, category, issue 14's target
+/// centre RMS (px).
+const REAL_ROWS: &[(&str, Category, f64)] = &[
+    ("ring-light reflection", Category::RingLight, 0.02),
+    ("chamfered bore", Category::Chamfer, 0.02),
+    ("rim 55-80 % visible", Category::Occluded, 0.1),
+    ("defocus", Category::Defocus, 0.02),
+    ("woven CFRP", Category::Cfrp, 0.02),
+    ("3.2 mm pilot hole", Category::Pilot, 0.02),
+    ("5 MP 16-bit", Category::Sensor5Mp, 0.02),
+];
+
+/// The README's real-surface table.
+const REAL_TABLE: &str = "### Accuracy on real-surface frames";
+
+/// README's real-surface table (20 seeds x 7 categories, the default method): centre RMS and
+/// max at their stated digits, failures, the target and whether it is met; and the chamfer
+/// sentence (the bore's semi-axes). Release only: .ci/run runs it.
+#[test]
+#[ignore = "release: 140 real-surface frames (.ci/run's release step)"]
+fn real_surface_sweep_states_the_readme_table() {
+    use drillvision::sim::reference_case_spec;
+    let readme = readme_common::readme();
+    let table = readme_common::table_after(&readme, REAL_TABLE);
+    assert_eq!(
+        table[0],
+        [
+            "category",
+            "centre RMS / max (px)",
+            "failures",
+            "target RMS (px)",
+            "met"
+        ]
+    );
+    assert_eq!(table.len() - 1, Category::REAL_SURFACES.len());
+    let mut wrong = Vec::new();
+    let mut regenerated = String::new();
+    for &(label, cat, target) in REAL_ROWS {
+        let r = sweep_real(cat, 100..120);
+        let s = stats(&r.errs);
+        assert_eq!(s.n, 20);
+        let row = table[1..]
+            .iter()
+            .find(|row| row[0].starts_with(label))
+            .unwrap_or_else(|| panic!("README real-surface table: no row {label:?}"));
+        let met = s.failed == 0 && s.rms <= target;
+        regenerated.push_str(&format!(
+            "| {} | {:.4} / {:.3} | {} | {} | {} |\n",
+            row[0],
+            s.rms,
+            s.max,
+            s.failed,
+            target,
+            if met { "yes" } else { "no" }
+        ));
+        let (rms, max) = row[1].split_once(" / ").expect("cell `rms / max`");
+        let ok = readme_common::rounds_to(s.rms, rms)
+            && readme_common::rounds_to(s.max, max)
+            && row[2] == s.failed.to_string()
+            && row[3] == target.to_string()
+            && row[4] == if met { "yes" } else { "no" };
+        if !ok {
+            wrong.push(format!("{cat:?}: stated {row:?}"));
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "README real-surface table differs from the sweep:\n{}\nthe sweep:\n{regenerated}",
+        wrong.join("\n")
+    );
+    // The bore's semi-axes on chamfered holes.
+    let cfg = DetectorConfig::default();
+    let (mut dark, mut bright) = (0.0f64, 0.0f64);
+    for seed in 100..120 {
+        let spec = reference_case_spec(Category::Chamfer, seed);
+        let r = spec.render().unwrap();
+        let t = r.holes[0].ellipse;
+        let d = detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg).unwrap();
+        let err = (d.semi_major.0 - t.semi_major.0)
+            .abs()
+            .max((d.semi_minor.0 - t.semi_minor.0).abs());
+        if spec.disturbances.surface.chamfer.unwrap().level < spec.imaging.surface_level {
+            dark = dark.max(err);
+        } else {
+            bright = bright.max(err);
+        }
+    }
+    readme_common::assert_readme_states(
+        "the chamfered bores' semi-axes",
+        &format!(
+            "the bore's semi-axes are within {dark:.3} px of the truth under dark chamfers and {bright:.3} px under bright ones"
+        ),
+    );
+}

@@ -24,6 +24,7 @@
 mod avx2;
 pub mod conic;
 pub mod contours;
+pub mod edge_model;
 pub mod ellipse;
 pub mod geometric;
 pub mod hough;
@@ -1325,6 +1326,65 @@ fn refine_subpixel(
     Ok(out)
 }
 
+/// Edge width (px, second moment of the derivative over +-6 px) above which the frame's
+/// edges are located by the blurred-step model.
+pub const MODEL_WIDTH_PX: f64 = 1.8;
+
+/// The blurred-step model pass (spec/detector.md, "Blurred edges on a sloping background"),
+/// when the edge is wider than [`MODEL_WIDTH_PX`]; `None` on a sharp edge.
+//= spec/detector.md#blurred-edges-on-a-sloping-background
+//# When the median edge width over 32 normals exceeds 1.8 px, the edge points MUST be located
+//# by the least-squares fit of the blurred-step model with a linear background and a change of
+//# slope at the edge, with one blur for the frame, and refitted by the robust fit.
+fn model_pass(
+    img: &GreyImage,
+    e: &Ellipse,
+    cfg: &DetectorConfig,
+) -> Result<Option<Refined>, DetectError> {
+    let sign = subpixel::polarity(img, e, cfg.p.subpixel_search_px);
+    match edge_model::edge_width(img, e, 32, 6.0, sign) {
+        Some(w) if w > MODEL_WIDTH_PX => {}
+        _ => return Ok(None),
+    }
+    let sample_normals = edge_model::normals(e, 24);
+    let profiles: Vec<edge_model::Profile> = sample_normals
+        .iter()
+        .filter_map(|&(p, q)| edge_model::sample(img, p, q, 12.0, sign))
+        .collect();
+    let Some(sigma) = edge_model::estimate_sigma(&profiles) else {
+        return Ok(None);
+    };
+    let half = (3.0 * sigma + 2.0).max(6.0);
+    let n = ((e.perimeter() / cfg.p.subpixel_spacing_px).round() as usize).max(16);
+    let pts: Vec<[f64; 2]> = edge_model::normals(e, n)
+        .into_iter()
+        .filter_map(|(p, q)| {
+            let prof = edge_model::sample(img, p, q, half, sign)?;
+            let (x0, _) = edge_model::locate(&prof, sigma, -2.0, 2.0, true)?;
+            Some([p[0] + x0 * q[0], p[1] + x0 * q[1]])
+        })
+        .collect();
+    let opts = geometric::RobustOptions {
+        tukey_c: cfg.p.tukey_c,
+        rounds: 2,
+        ..Default::default()
+    };
+    let fit = geometric::fit_ellipse_robust(&pts, Some(*e), &opts).map_err(|source| {
+        DetectError::Fit {
+            stage: "edge model",
+            source,
+        }
+    })?;
+    let inliers = fit.inliers.iter().filter(|&&i| i).count();
+    Ok(Some(Refined {
+        ellipse: fit.ellipse,
+        rms: fit.rms_px,
+        inlier_fraction: fit.inlier_fraction,
+        visible: (inliers as f64 / n as f64).min(1.0),
+        cov: fit.center_cov_px2,
+    }))
+}
+
 /// The outcome of the sub-pixel stage.
 #[derive(Copy, Clone, Debug)]
 struct Refined {
@@ -1533,6 +1593,14 @@ fn detect_impl(
                     }
                 }
                 None => {}
+            }
+            // Defocus: a wide edge is located by the blurred-step model instead.
+            if let Some(m) = model_pass(img, &e, cfg)? {
+                fit = Refined {
+                    visible: fit.visible.min(m.visible),
+                    ..m
+                };
+                e = fit.ellipse;
             }
             //= spec/detector.md#partial-rims
             //# A hole whose final edge points, inliers of the robust fit, number less than
