@@ -238,7 +238,7 @@ fn board_of_nine_holes_through_regions() {
 //# centre, semi-axes, polarity and the test it failed or that it was kept.
 //= spec/detector.md#choosing-the-hole
 //= type=test
-//# When the salient pixels hold both pixels darker than the reference level by more than
+//# When a salient region holds both pixels darker than the reference level by more than
 //# half the saliency threshold's deviation and pixels brighter by as much, the dark and
 //# the bright salient pixels MUST be taken as separate regions.
 #[test]

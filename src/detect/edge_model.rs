@@ -274,7 +274,7 @@ mod tests {
 
     //= spec/detector.md#blurred-edges-on-a-sloping-background
     //= type=test
-    //# When the median edge width over 32 normals exceeds 1.8 px, the edge points MUST be located
+    //# When the median edge width over 16 normals exceeds 1.8 px, the edge points MUST be located
     //# by the least-squares fit of the blurred-step model with a linear background and a change of
     //# slope at the edge, with one blur for the frame, and refitted by the robust fit.
     #[test]

@@ -814,20 +814,20 @@ fn stage1_at(
     };
     let binary = threshold::fixed(&map, cfg.p.t_s);
     //= spec/detector.md#choosing-the-hole
-    //# When the salient pixels hold both pixels darker than the reference level by more than
+    //# When a salient region holds both pixels darker than the reference level by more than
     //# half the saliency threshold's deviation and pixels brighter by as much, the dark and
     //# the bright salient pixels MUST be taken as separate regions.
     // The full-resolution range bounds the downsampled one (no extra pass).
     let (lo, hi) = (f32::from(range_lo_hi.0), f32::from(range_lo_hi.1));
     let thr = 0.5 * (iref - lo).max(hi - iref) * f32::from(cfg.p.t_s) / 255.0;
-    let (mut dark, mut bright) = (false, false);
-    for (&b, &x) in binary.data.iter().zip(&ds.data) {
-        if b != 0 {
-            dark |= x < iref - thr;
-            bright |= x > iref + thr;
-        }
-    }
-    let blobs = if dark && bright {
+    // Only the blobs' bounding boxes are scanned: the frame is split when a salient region
+    // holds both dark and bright salient pixels.
+    let blobs = find_blobs(&binary, cfg, &ds, iref, None);
+    let mixed = hi > iref + thr
+        && blobs
+            .iter()
+            .any(|b| blob_is_mixed(b, &binary, &ds, iref, thr));
+    let blobs = if mixed {
         let split = |want_dark: bool| ByteImage {
             width: binary.width,
             height: binary.height,
@@ -855,12 +855,42 @@ fn stage1_at(
         blobs.sort_by(|a, b| b.area.total_cmp(&a.area));
         blobs
     } else {
-        find_blobs(&binary, cfg, &ds, iref, None)
+        blobs
     };
     Ok(Stage1 {
         blobs,
         ds_dims: (ds.width, ds.height),
     })
+}
+
+/// True when the blob's bounding box holds salient pixels more than `thr` below and more
+/// than `thr` above the reference level `iref` (downsampled image).
+fn blob_is_mixed(
+    b: &Blob,
+    binary: &ByteImage,
+    ds: &saliency::FloatImage,
+    iref: f32,
+    thr: f32,
+) -> bool {
+    let (mut u0, mut v0, mut u1, mut v1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
+    for p in &b.contour.points {
+        u0 = u0.min(p[0]);
+        v0 = v0.min(p[1]);
+        u1 = u1.max(p[0]);
+        v1 = v1.max(p[1]);
+    }
+    let (mut dark, mut bright) = (false, false);
+    for v in v0.max(0) as usize..=(v1.max(0) as usize).min(ds.height - 1) {
+        let row = v * ds.width;
+        for u in u0.max(0) as usize..=(u1.max(0) as usize).min(ds.width - 1) {
+            if binary.data[row + u] != 0 {
+                let x = ds.data[row + u];
+                dark |= x < iref - thr;
+                bright |= x > iref + thr;
+            }
+        }
+    }
+    dark && bright
 }
 
 /// The approximate centre (full-resolution px) of a blob: its ellipse fit's centre, or the
@@ -1333,7 +1363,7 @@ pub const MODEL_WIDTH_PX: f64 = 1.8;
 /// The blurred-step model pass (spec/detector.md, "Blurred edges on a sloping background"),
 /// when the edge is wider than [`MODEL_WIDTH_PX`]; `None` on a sharp edge.
 //= spec/detector.md#blurred-edges-on-a-sloping-background
-//# When the median edge width over 32 normals exceeds 1.8 px, the edge points MUST be located
+//# When the median edge width over 16 normals exceeds 1.8 px, the edge points MUST be located
 //# by the least-squares fit of the blurred-step model with a linear background and a change of
 //# slope at the edge, with one blur for the frame, and refitted by the robust fit.
 fn model_pass(
@@ -1342,7 +1372,7 @@ fn model_pass(
     cfg: &DetectorConfig,
 ) -> Result<Option<Refined>, DetectError> {
     let sign = subpixel::polarity(img, e, cfg.p.subpixel_search_px);
-    match edge_model::edge_width(img, e, 32, 6.0, sign) {
+    match edge_model::edge_width(img, e, 16, 6.0, sign) {
         Some(w) if w > MODEL_WIDTH_PX => {}
         _ => return Ok(None),
     }

@@ -34,18 +34,24 @@ fn bilinear(img: &GreyImage, u: f64, v: f64) -> Option<f64> {
 /// the directions inside the image).
 pub fn level_at(img: &GreyImage, e: &Ellipse, rho: f64) -> Option<f64> {
     let (s, c) = e.angle.sin_cos();
-    let mut vals: Vec<f64> = (0..DIRECTIONS)
-        .filter_map(|k| {
-            let t = k as f64 * std::f64::consts::TAU / DIRECTIONS as f64;
-            let (x, y) = (rho * e.a * t.cos(), rho * e.b * t.sin());
-            bilinear(img, e.cu + c * x - s * y, e.cv + s * x + c * y)
-        })
-        .collect();
-    if vals.len() < DIRECTIONS / 2 {
+    let mut vals = [0.0f64; DIRECTIONS];
+    let mut n = 0;
+    // (cos t, sin t) by rotation: 64 steps from exact values stay within 1e-14.
+    let (ds, dc) = (std::f64::consts::TAU / DIRECTIONS as f64).sin_cos();
+    let (mut ct, mut st) = (1.0f64, 0.0f64);
+    for _ in 0..DIRECTIONS {
+        let (x, y) = (rho * e.a * ct, rho * e.b * st);
+        (ct, st) = (ct * dc - st * ds, st * dc + ct * ds);
+        if let Some(v) = bilinear(img, e.cu + c * x - s * y, e.cv + s * x + c * y) {
+            vals[n] = v;
+            n += 1;
+        }
+    }
+    if n < DIRECTIONS / 2 {
         return None;
     }
-    vals.sort_by(f64::total_cmp);
-    let n = vals.len();
+    let vals = &mut vals[..n];
+    vals.sort_unstable_by(f64::total_cmp);
     Some(if n % 2 == 1 {
         vals[n / 2]
     } else {
