@@ -620,7 +620,7 @@ fn centre_covariance_follows_the_scatter_and_grows_on_a_partial_rim() {
     assert!(reported > 0.0 && scatter / reported < 4.0 && scatter / reported > 0.5);
     for d in &full {
         let c = d.center_cov_px2.unwrap();
-        assert!((c[0][1] - c[1][0]).abs() < 1e-15 && c[0][0] > 0.0 && c[1][1] > 0.0);
+        assert!(c[0][1] == c[1][0] && c[0][0] > 0.0 && c[1][1] > 0.0);
         assert!(d.rim_visible_fraction.unwrap() > 0.95);
     }
     let occluded = |f: f64| SurfaceConfig {

@@ -585,7 +585,11 @@ fn centre_covariance(cur: &Eval, inliers: &[bool], ss: f64) -> [[f64; 2]; 2] {
         solve_spd(&jtj, &e)
     };
     match (col(0), col(1)) {
-        (Some(c0), Some(c1)) => [[s2 * c0[0], s2 * c1[0]], [s2 * c0[1], s2 * c1[1]]],
+        (Some(c0), Some(c1)) => {
+            // The two solves give the off-diagonal twice; their mean keeps it symmetric.
+            let off = 0.5 * s2 * (c0[1] + c1[0]);
+            [[s2 * c0[0], off], [off, s2 * c1[1]]]
+        }
         _ => [[f64::NAN; 2]; 2],
     }
 }
