@@ -1384,7 +1384,7 @@ fn model_pass(
     let Some(sigma) = edge_model::estimate_sigma(&profiles) else {
         return Ok(None);
     };
-    let half = (3.0 * sigma + 2.0).max(6.0);
+    let half = (2.0 * sigma + 1.5).max(4.5);
     let n = ((e.perimeter() / cfg.p.subpixel_spacing_px).round() as usize).max(16);
     let pts: Vec<[f64; 2]> = edge_model::normals(e, n)
         .into_iter()
