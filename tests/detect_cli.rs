@@ -32,7 +32,8 @@ fn write_images(
 //= type=test
 //# With `--format json`, `drillvision detect` MUST print, for each image, one line holding a JSON
 //# object with exactly the keys `image`, `method`, `center_px`, `semi_axes_px`, `angle_rad`,
-//# `rms_px`, `elapsed_ms`, or exactly the keys `image` and `error`.
+//# `rms_px`, `center_cov_px2`, `rim_visible_fraction`, `outer_edge`, `elapsed_ms`, or exactly
+//# the keys `image` and `error`.
 //= spec/detector.md#cli
 //= type=test
 //# When any image fails, `drillvision detect` MUST exit with a non-zero status after processing
@@ -66,10 +67,13 @@ fn json_lines_follow_the_contract() {
         keys(&lines[1]),
         [
             "angle_rad",
+            "center_cov_px2",
             "center_px",
             "elapsed_ms",
             "image",
             "method",
+            "outer_edge",
+            "rim_visible_fraction",
             "rms_px",
             "semi_axes_px"
         ]
@@ -98,9 +102,16 @@ fn json_lines_follow_the_contract() {
             snap[k][i] = serde_json::json!((x * 1e3).round() / 1e3);
         }
     }
-    for k in ["angle_rad", "rms_px"] {
+    for k in ["angle_rad", "rms_px", "rim_visible_fraction"] {
         let x = snap[k].as_f64().unwrap();
         snap[k] = serde_json::json!((x * 1e3).round() / 1e3);
+    }
+    // The covariance to 3 significant digits (px^2).
+    for i in 0..2 {
+        for j in 0..2 {
+            let x = snap["center_cov_px2"][i][j].as_f64().unwrap();
+            snap["center_cov_px2"][i][j] = serde_json::json!(format!("{x:.2e}"));
+        }
     }
     insta::assert_json_snapshot!("detect_json_line", snap);
 }
@@ -170,4 +181,66 @@ fn text_output_and_overlay() {
     assert_eq!(out.status.code(), Some(1));
     assert!(dir.path().join("overlay-hole.png").exists());
     assert!(String::from_utf8_lossy(&out.stderr).contains("black.png"));
+}
+
+/// Two dark holes of different sizes: without a selection the error lists both and the
+/// overlay draws them numbered; `--radius-px` or `--near` chooses one.
+//= spec/detector.md#cli
+//= type=test
+//# When detection fails with candidates, `drillvision detect --overlay` MUST draw each
+//# candidate's ellipse, yellow when kept and blue when rejected, with its number in the error
+//# message beside it.
+#[test]
+fn candidates_are_listed_drawn_and_chosen_by_radius_or_position() {
+    use detect_common::discs;
+    let dir = tempfile::tempdir().unwrap();
+    let a = Ellipse::new(150.3, 150.6, 60.0, 58.0, 0.0).unwrap();
+    let b = Ellipse::new(450.2, 160.4, 40.0, 40.0, 0.0).unwrap();
+    let path = dir.path().join("two.png");
+    discs(640, 320, &[a, b], 30.0, 200.0, 3.0)
+        .save_png(&path)
+        .unwrap();
+    let overlay = dir.path().join("cands.png");
+    let out = bin()
+        .args(["detect", "--overlay"])
+        .arg(&overlay)
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("2 hole candidates") && err.contains("[2] centre (450."),
+        "{err}"
+    );
+    let img = image::open(&overlay).unwrap().into_rgb8();
+    let yellow = img.pixels().filter(|p| p.0 == [255, 255, 0]).count();
+    assert!(yellow > 400, "{yellow}");
+    // The label "1" above the first hole: its 3x-scaled strokes are yellow near (150, 72).
+    let label = (60..96)
+        .flat_map(|v| (136..164).map(move |u| (u, v)))
+        .filter(|&(u, v)| img.get_pixel(u, v).0 == [255, 255, 0])
+        .count();
+    assert!(label >= 9 * 5, "{label}");
+    for (args, truth) in [
+        (vec!["--radius-px", "30,45"], b),
+        (vec!["--near", "150,150", "--near-radius", "50"], a),
+    ] {
+        let out = bin().arg("detect").args(&args).arg(&path).output().unwrap();
+        assert!(out.status.success(), "{args:?} {out:?}");
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        let u: f64 = text
+            .split("centre (")
+            .nth(1)
+            .and_then(|r| r.split(',').next())
+            .and_then(|x| x.parse().ok())
+            .unwrap_or_else(|| panic!("{text}"));
+        assert!((u - truth.cu).abs() < 0.05, "{args:?}: {text}");
+    }
+    let out = bin()
+        .args(["detect", "--radius-px", "30"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
 }

@@ -24,10 +24,13 @@
 mod avx2;
 pub mod conic;
 pub mod contours;
+pub mod edge_model;
 pub mod ellipse;
 pub mod geometric;
 pub mod hough;
+pub mod rings;
 pub mod saliency;
+pub mod select;
 pub mod snake;
 pub mod subpixel;
 mod sym3;
@@ -36,6 +39,7 @@ pub mod voting;
 
 pub use conic::ConicError;
 pub use ellipse::Ellipse;
+pub use select::{Candidate, Polarity, Verdict};
 
 use crate::image::GreyImage;
 use crate::units::{PixelPoint, Pixels, Radians};
@@ -136,10 +140,12 @@ pub enum DetectError {
         max: u16,
     },
     /// No region large and elliptic enough to be the hole.
-    #[error("no hole found: {reason}")]
+    #[error("no hole found: {reason}{}", select::CandidateList(candidates))]
     NoHole {
         /// What was missing.
         reason: String,
+        /// The salient blobs seen, each with the selection test it failed.
+        candidates: Vec<Candidate>,
     },
     /// The hole touches or crosses the border of the image or region.
     #[error("the hole is cut by the image/region border (ellipse at u={u:.1}, v={v:.1} px reaches the edge)")]
@@ -149,11 +155,14 @@ pub enum DetectError {
         /// Approximate centre row (px, full image).
         v: f64,
     },
-    /// More than one hole-like region: which one is meant is ambiguous.
-    #[error("{count} hole candidates found where one was expected (use find_hole_regions / detect_in_region)")]
+    /// More than one hole-like region passes the selection: which one is meant is
+    /// ambiguous.
+    #[error("{count} hole candidates found where one was expected (give the expected radius, polarity or position, or use find_hole_regions / detect_in_region){}", select::CandidateList(candidates))]
     SeveralCandidates {
-        /// Number of candidates.
+        /// Number of kept candidates.
         count: usize,
+        /// Every salient blob seen, kept or with the test it failed.
+        candidates: Vec<Candidate>,
     },
     /// The region of interest is empty or outside the image.
     #[error("region {u0},{v0} {width}x{height} px is empty or outside the {image_width}x{image_height} image")]
@@ -170,6 +179,18 @@ pub enum DetectError {
         image_width: usize,
         /// Image height.
         image_height: usize,
+    },
+    /// Too little of the rim is visible (an occluder over it) to measure the hole.
+    #[error("only {:.0} % of the rim of the hole at u={u:.1}, v={v:.1} px is visible; at least {:.0} % is needed (min_rim_fraction)", 100.0 * visible_fraction, 100.0 * minimum)]
+    RimHidden {
+        /// The visible fraction of the rim (edge points over normals).
+        visible_fraction: f64,
+        /// The configured minimum.
+        minimum: f64,
+        /// Approximate centre column (px, full image).
+        u: f64,
+        /// Approximate centre row (px, full image).
+        v: f64,
     },
     /// An ellipse fit failed.
     #[error("ellipse fit failed in the {stage} stage: {source}")]
@@ -235,6 +256,43 @@ pub struct DetectorParams {
     pub several_ratio: f64,
     /// At most this many edge points enter the Hough transform (default 240).
     pub hough_max_points: usize,
+    /// Polarity of the hole against its surround (default dark: the bore under coaxial
+    /// light). Blobs of the other polarity are not candidates.
+    pub polarity: Polarity,
+    /// Expected semi-major axis of the hole, `[min, max]` px (tolerance included; see
+    /// [`DetectorParams::expected_radius`]); `None`: any radius from `min_radius_px`.
+    pub radius_range_px: Option<[f64; 2]>,
+    /// Smallest axis ratio b/a of a candidate (default 0.3; the cosine of the largest
+    /// tilt the hole may have). (0, 1].
+    pub min_axis_ratio: f64,
+    /// A position (full-image px) near which the hole must be, with `near_radius_px`;
+    /// `None`: the image centre (the camera TCP).
+    pub near_px: Option<[f64; 2]>,
+    /// Largest distance of the hole's centre from `near_px` (px); `None`: no test.
+    pub near_radius_px: Option<f64>,
+    /// Smallest visible fraction of the rim (default 0.5): a hole whose fitted edge points
+    /// cover less of its rim is refused ([`DetectError::RimHidden`]). (0, 1].
+    pub min_rim_fraction: f64,
+}
+
+impl DetectorParams {
+    /// The radius range of a hole of diameter `diameter_mm` seen at `k_x`, `k_y` (mm/px),
+    /// widened by the relative `tolerance` and, for the lower end, by the cosine of the
+    /// largest tilt `max_tilt_rad`: `[min(r_u, r_v) cos(tilt) (1 - tol), max(r_u, r_v)
+    /// (1 + tol)]` with `r_u = d / (2 k_x)`, `r_v = d / (2 k_y)`.
+    pub fn expected_radius(
+        diameter_mm: f64,
+        k_x: f64,
+        k_y: f64,
+        tolerance: f64,
+        max_tilt_rad: f64,
+    ) -> [f64; 2] {
+        let (ru, rv) = (0.5 * diameter_mm / k_x, 0.5 * diameter_mm / k_y);
+        [
+            ru.min(rv) * max_tilt_rad.cos() * (1.0 - tolerance),
+            ru.max(rv) * (1.0 + tolerance),
+        ]
+    }
 }
 
 impl Default for DetectorParams {
@@ -261,6 +319,12 @@ impl Default for DetectorParams {
             min_contrast: 0.04,
             several_ratio: 0.25,
             hough_max_points: 240,
+            polarity: Polarity::Dark,
+            radius_range_px: None,
+            min_axis_ratio: 0.3,
+            near_px: None,
+            near_radius_px: None,
+            min_rim_fraction: 0.5,
         }
     }
 }
@@ -384,6 +448,35 @@ impl DetectorConfig {
                 "must be 12..=2000",
             ));
         }
+        if let Some([lo, hi]) = p.radius_range_px {
+            if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo) {
+                return Err(bad(
+                    "radius_range_px",
+                    format!("[{lo}, {hi}]"),
+                    "must be finite with 0 <= min < max",
+                ));
+            }
+        }
+        if !(p.min_axis_ratio > 0.0 && p.min_axis_ratio <= 1.0) {
+            return Err(bad("min_axis_ratio", p.min_axis_ratio, "must be in (0, 1]"));
+        }
+        if let Some([u, v]) = p.near_px {
+            if !(u.is_finite() && v.is_finite()) {
+                return Err(bad("near_px", format!("[{u}, {v}]"), "must be finite"));
+            }
+        }
+        if !(p.min_rim_fraction > 0.0 && p.min_rim_fraction <= 1.0) {
+            return Err(bad(
+                "min_rim_fraction",
+                p.min_rim_fraction,
+                "must be in (0, 1]",
+            ));
+        }
+        if let Some(r) = p.near_radius_px {
+            if !pos(r) {
+                return Err(bad("near_radius_px", r, "must be finite and > 0"));
+            }
+        }
         Ok(Self { p })
     }
 
@@ -437,6 +530,32 @@ pub struct HoleDetection {
     pub inlier_fraction: f64,
     /// The method that produced it.
     pub method: Method,
+    /// A second edge concentric with the bore's (a chamfer's or countersink's outer edge,
+    /// or a ring reflection's), when the default method sees one; the ellipse above is then
+    /// the bore's edge.
+    pub outer_edge: Option<OuterEdge>,
+    /// The fraction of the rim seen (the sub-pixel method: inlier edge points over the
+    /// normals of its last pass; less than 1 when an occluder, dust or burrs hide part of it).
+    pub rim_visible_fraction: Option<f64>,
+    /// Covariance of the centre (px^2, `[[var_u, cov_uv], [cov_uv, var_v]]`) from the
+    /// sub-pixel method's robust fit (spec/detector.md, "Per-detection uncertainty"); `None`
+    /// for the other methods.
+    pub center_cov_px2: Option<[[f64; 2]; 2]>,
+}
+
+/// A second edge around the bore (see [`HoleDetection::outer_edge`]).
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OuterEdge {
+    /// Centre of its fitted ellipse (full-image px).
+    pub center: PixelPoint,
+    /// Semi-major axis.
+    pub semi_major: Pixels,
+    /// Semi-minor axis.
+    pub semi_minor: Pixels,
+    /// Angle of the major axis from +u towards +v.
+    pub angle: Radians,
+    /// Distance between its centre and the bore's (px): the concentricity of the two.
+    pub concentricity: Pixels,
 }
 
 impl HoleDetection {
@@ -463,12 +582,19 @@ impl HoleDetection {
             rms_px: Pixels(rms),
             inlier_fraction,
             method,
+            outer_edge: None,
+            rim_visible_fraction: None,
+            center_cov_px2: None,
         }
     }
 
     fn translated(mut self, du: f64, dv: f64) -> Self {
         self.center.u += du;
         self.center.v += dv;
+        if let Some(o) = &mut self.outer_edge {
+            o.center.u += du;
+            o.center.v += dv;
+        }
         self
     }
 }
@@ -525,11 +651,15 @@ struct Blob {
     /// The blob touches the border and its inner contour is an elliptic arc: a hole cut by
     /// the border.
     cut_hole: bool,
+    /// Darker or brighter than the surface level.
+    polarity: Polarity,
 }
 
 /// The downsampled image, saliency binary and its blobs.
 struct Stage1 {
     blobs: Vec<Blob>,
+    /// Size of the downsampled image.
+    ds_dims: (usize, usize),
 }
 
 //= spec/detector.md#coordinates
@@ -553,8 +683,53 @@ fn is_hole_like(fit: &Ellipse, pts: &[[f64; 2]], area: f64, cfg: &DetectorConfig
     (0.6..=1.6).contains(&ratio) && fit.b / fit.a >= 0.3 && frac >= 0.5
 }
 
-/// Outer contours of a binary image that are large enough, largest first, classified.
-fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
+/// The polarity of a blob: the sign of the mean deviation from the surface level `iref` of
+/// the downsampled image 2 px inside its contour (towards the contour's mean point).
+fn blob_polarity(c: &contours::Contour, ds: &saliency::FloatImage, iref: f32) -> Polarity {
+    let pts = &c.points;
+    let n = pts.len();
+    // Signed area: the interior lies to the left of the traversal, (-dv, du), when positive.
+    let mut area2 = 0i64;
+    for i in 0..n {
+        let (p, q) = (pts[i], pts[(i + 1) % n]);
+        area2 += i64::from(p[0]) * i64::from(q[1]) - i64::from(q[0]) * i64::from(p[1]);
+    }
+    let side = if area2 >= 0 { 1.0 } else { -1.0 };
+    let mut sum = 0.0f64;
+    for i in 0..n {
+        let (a, b) = (pts[(i + n - 2) % n], pts[(i + 2) % n]);
+        let (du, dv) = (f64::from(b[0] - a[0]), f64::from(b[1] - a[1]));
+        let len = du.hypot(dv);
+        if len == 0.0 {
+            continue;
+        }
+        let (nu, nv) = (-side * dv / len, side * du / len);
+        let (x, y) = (
+            (f64::from(pts[i][0]) + 2.0 * nu).round(),
+            (f64::from(pts[i][1]) + 2.0 * nv).round(),
+        );
+        let (x, y) = (
+            (x.max(0.0) as usize).min(ds.width - 1),
+            (y.max(0.0) as usize).min(ds.height - 1),
+        );
+        sum += f64::from(ds.data[y * ds.width + x] - iref);
+    }
+    if sum > 0.0 {
+        Polarity::Bright
+    } else {
+        Polarity::Dark
+    }
+}
+
+/// Outer contours of a binary image that are large enough, largest first, classified;
+/// their polarity is `known`, or measured ([`blob_polarity`]).
+fn find_blobs(
+    binary: &ByteImage,
+    cfg: &DetectorConfig,
+    ds: &saliency::FloatImage,
+    iref: f32,
+    known: Option<Polarity>,
+) -> Vec<Blob> {
     let f = cfg.p.downsample as f64;
     let r_min = cfg.p.min_radius_px / f;
     let min_area = std::f64::consts::PI * r_min * r_min;
@@ -590,6 +765,7 @@ fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
                                 >= 0.6 * inner.len() as f64
                     })
             };
+            let polarity = known.unwrap_or_else(|| blob_polarity(&c, ds, iref));
             Some(Blob {
                 contour: c,
                 area,
@@ -597,6 +773,7 @@ fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
                 fit,
                 hole_like,
                 cut_hole,
+                polarity,
             })
         })
         .collect();
@@ -607,16 +784,113 @@ fn find_blobs(binary: &ByteImage, cfg: &DetectorConfig) -> Vec<Blob> {
 /// Stage 1: the image is checked ([`check_range`]) and downsampled in one pass, then the
 /// saliency map is thresholded and its blobs classified.
 fn stage1(img: &GreyImage, cfg: &DetectorConfig) -> Result<Stage1, DetectError> {
+    stage1_at(img, cfg, None)
+}
+
+/// The reference level of the fallback saliency map: the 90th percentile of the downsampled
+/// image, the surface's level when a dark occluder fills more than half of the frame.
+const FALLBACK_PERCENTILE: f64 = 0.9;
+
+/// [`stage1`] with the saliency's reference level given (`None`: the median).
+fn stage1_at(
+    img: &GreyImage,
+    cfg: &DetectorConfig,
+    fallback: Option<()>,
+) -> Result<Stage1, DetectError> {
     let (ds, range) = saliency::downsample_with_range(img, cfg.p.downsample);
     check_range(&range, img, cfg)?;
+    let range_lo_hi = (range.min, range.max);
     //= spec/detector.md#saliency
     //# The saliency map MUST be normalised to integers 0..=255 and thresholded with the
     //# fixed threshold `T_s`.
-    let map = saliency::frequency_tuned(&ds);
+    let (map, iref) = match fallback {
+        None => saliency::frequency_tuned_with_reference(&ds),
+        Some(()) => {
+            let mut v = ds.data.clone();
+            let k = ((v.len() - 1) as f64 * FALLBACK_PERCENTILE) as usize;
+            let (_, &mut level, _) = v.select_nth_unstable_by(k, f32::total_cmp);
+            (saliency::frequency_tuned_at(&ds, level), level)
+        }
+    };
     let binary = threshold::fixed(&map, cfg.p.t_s);
+    //= spec/detector.md#choosing-the-hole
+    //# When a salient region holds both pixels darker than the reference level by more than
+    //# half the saliency threshold's deviation and pixels brighter by as much, the dark and
+    //# the bright salient pixels MUST be taken as separate regions.
+    // The full-resolution range bounds the downsampled one (no extra pass).
+    let (lo, hi) = (f32::from(range_lo_hi.0), f32::from(range_lo_hi.1));
+    let thr = 0.5 * (iref - lo).max(hi - iref) * f32::from(cfg.p.t_s) / 255.0;
+    // Only the blobs' bounding boxes are scanned: the frame is split when a salient region
+    // holds both dark and bright salient pixels.
+    let blobs = find_blobs(&binary, cfg, &ds, iref, None);
+    let mixed = hi > iref + thr
+        && blobs
+            .iter()
+            .any(|b| blob_is_mixed(b, &binary, &ds, iref, thr));
+    let blobs = if mixed {
+        let split = |want_dark: bool| ByteImage {
+            width: binary.width,
+            height: binary.height,
+            data: binary
+                .data
+                .iter()
+                .zip(&ds.data)
+                .map(|(&b, &x)| {
+                    if b != 0 && ((x < iref) == want_dark) {
+                        255
+                    } else {
+                        0
+                    }
+                })
+                .collect(),
+        };
+        let mut blobs = find_blobs(&split(true), cfg, &ds, iref, Some(Polarity::Dark));
+        blobs.extend(find_blobs(
+            &split(false),
+            cfg,
+            &ds,
+            iref,
+            Some(Polarity::Bright),
+        ));
+        blobs.sort_by(|a, b| b.area.total_cmp(&a.area));
+        blobs
+    } else {
+        blobs
+    };
     Ok(Stage1 {
-        blobs: find_blobs(&binary, cfg),
+        blobs,
+        ds_dims: (ds.width, ds.height),
     })
+}
+
+/// True when the blob's bounding box holds salient pixels more than `thr` below and more
+/// than `thr` above the reference level `iref` (downsampled image).
+fn blob_is_mixed(
+    b: &Blob,
+    binary: &ByteImage,
+    ds: &saliency::FloatImage,
+    iref: f32,
+    thr: f32,
+) -> bool {
+    let (mut u0, mut v0, mut u1, mut v1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
+    for p in &b.contour.points {
+        u0 = u0.min(p[0]);
+        v0 = v0.min(p[1]);
+        u1 = u1.max(p[0]);
+        v1 = v1.max(p[1]);
+    }
+    let (mut dark, mut bright) = (false, false);
+    for v in v0.max(0) as usize..=(v1.max(0) as usize).min(ds.height - 1) {
+        let row = v * ds.width;
+        for u in u0.max(0) as usize..=(u1.max(0) as usize).min(ds.width - 1) {
+            if binary.data[row + u] != 0 {
+                let x = ds.data[row + u];
+                dark |= x < iref - thr;
+                bright |= x > iref + thr;
+            }
+        }
+    }
+    dark && bright
 }
 
 /// The approximate centre (full-resolution px) of a blob: its ellipse fit's centre, or the
@@ -635,28 +909,171 @@ fn blob_centre(b: &Blob, f: usize) -> [f64; 2] {
     [ds_to_full(u, f), ds_to_full(v, f)]
 }
 
+/// The verdict of the selection on one blob (spec/detector.md, "Choosing the hole"),
+/// `hole_like` aside: border, fit, polarity, radius, axis ratio, position.
+fn verdict(b: &Blob, cfg: &DetectorConfig, origin: [f64; 2], dims: [usize; 2]) -> Verdict {
+    let f = cfg.p.downsample as f64;
+    let Some(fit) = b.fit.as_ref().filter(|_| !b.touches_border) else {
+        return if b.touches_border {
+            Verdict::TouchesBorder
+        } else {
+            Verdict::NotElliptic
+        };
+    };
+    if !cfg.p.polarity.admits(b.polarity) {
+        return Verdict::WrongPolarity;
+    }
+    let (a, bb) = (fit.a * f, fit.b * f);
+    if let Some([min_px, max_px]) = cfg.p.radius_range_px {
+        if !(a >= min_px && a <= max_px) {
+            return Verdict::RadiusOutOfRange { min_px, max_px };
+        }
+    }
+    if bb < cfg.p.min_axis_ratio * a {
+        return Verdict::TooElongated {
+            min_ratio: cfg.p.min_axis_ratio,
+        };
+    }
+    if let Some(max_px) = cfg.p.near_radius_px {
+        let near = match cfg.p.near_px {
+            Some([u, v]) => PixelPoint::new(u, v),
+            None => PixelPoint::image_centre(dims[0], dims[1]),
+        };
+        let [u, v] = blob_centre(b, cfg.p.downsample);
+        let c = PixelPoint::new(u + origin[0], v + origin[1]);
+        if c.distance(near).0 > max_px {
+            return Verdict::TooFar { near, max_px };
+        }
+    }
+    Verdict::Kept
+}
+
+/// The candidate report of a blob.
+fn candidate(b: &Blob, cfg: &DetectorConfig, origin: [f64; 2], verdict: Verdict) -> Candidate {
+    let f = cfg.p.downsample as f64;
+    let [u, v] = blob_centre(b, cfg.p.downsample);
+    let r = (b.area / std::f64::consts::PI).sqrt() * f;
+    let (semi_axes, angle) = match (&b.fit, b.touches_border) {
+        (Some(e), false) => ([Pixels(e.a * f), Pixels(e.b * f)], e.angle),
+        _ => ([Pixels(r), Pixels(r)], 0.0),
+    };
+    Candidate {
+        center: PixelPoint::new(u + origin[0], v + origin[1]),
+        semi_axes,
+        angle: Radians(angle),
+        polarity: b.polarity,
+        verdict,
+    }
+}
+
+/// Six-point candidates of the voting on a partly visible rim, as a multiple of `M`.
+const PARTIAL_CANDIDATES_FACTOR: usize = 10;
+
+/// The fraction of 64 equal sectors of eccentric anomaly of `e` that hold a point within
+/// `eps` of it.
+fn arc_coverage(e: &Ellipse, pts: &[[f64; 2]], eps: f64) -> f64 {
+    let (s, c) = e.angle.sin_cos();
+    let mut bins = [false; 64];
+    for p in pts {
+        if e.sampson_distance(*p).abs() <= eps {
+            let (du, dv) = (p[0] - e.cu, p[1] - e.cv);
+            let (x, y) = ((c * du + s * dv) / e.a, (-s * du + c * dv) / e.b);
+            let t = y.atan2(x).rem_euclid(std::f64::consts::TAU);
+            bins[((t / std::f64::consts::TAU * 64.0) as usize).min(63)] = true;
+        }
+    }
+    bins.iter().filter(|&&b| b).count() as f64 / 64.0
+}
+
+/// The voted ellipse of a blob whose contour is only partly the hole's rim: the hole merged
+/// with a dark occluder that reaches the border, or cut by a bright one. The voting runs on
+/// the contour points off the border with `PARTIAL_CANDIDATES_FACTOR` times `M` candidates;
+/// the voted ellipse must lie inside the image, be large and round enough, and its voters
+/// must cover at least `min_rim_fraction` of its eccentric anomaly (64 sectors, a tenth
+/// less for the coarse contour).
+fn partial_vote(b: &Blob, s1: &Stage1, cfg: &DetectorConfig) -> Option<voting::Vote> {
+    let f = cfg.p.downsample as f64;
+    let (w, h) = (s1.ds_dims.0 as i32, s1.ds_dims.1 as i32);
+    let pts: Vec<[f64; 2]> = b
+        .contour
+        .points
+        .iter()
+        .filter(|p| p[0] > 0 && p[1] > 0 && p[0] < w - 1 && p[1] < h - 1)
+        .map(|p| [f64::from(p[0]), f64::from(p[1])])
+        .collect();
+    let eps = cfg.p.eps_d_px / f;
+    let limits = partial_limits(s1, cfg);
+    let v = voting::vote_constrained(
+        &pts,
+        eps,
+        PARTIAL_CANDIDATES_FACTOR * cfg.p.m_candidates,
+        cfg.p.seed,
+        &limits,
+    )?;
+    rim_covered(&v.ellipse, &pts, cfg).then_some(v)
+}
+
+/// The shape limits of a partial rim's voted ellipse (downsampled px).
+fn partial_limits(s1: &Stage1, cfg: &DetectorConfig) -> voting::Constraints {
+    let f = cfg.p.downsample as f64;
+    voting::Constraints {
+        min_b: cfg.p.min_radius_px / f,
+        min_ratio: cfg.p.min_axis_ratio,
+        bounds: [(s1.ds_dims.0 - 1) as f64, (s1.ds_dims.1 - 1) as f64],
+    }
+}
+
+/// True when the points within the vote tolerance of `e` cover at least
+/// `min_rim_fraction` less a tenth of its eccentric anomaly (the coarse contour's margin).
+fn rim_covered(e: &Ellipse, pts: &[[f64; 2]], cfg: &DetectorConfig) -> bool {
+    let eps = (cfg.p.eps_d_px / cfg.p.downsample as f64).max(1.0);
+    arc_coverage(e, pts, eps) >= cfg.p.min_rim_fraction - 0.1
+}
+
 /// Picks the single hole blob of a stage-1 result, or the error that says why not.
 ///
-/// The hole is the largest hole-like blob; when there is none, the largest blob that does
-/// not touch the border (its contour may be disturbed by dust or burrs: the voting decides).
+/// The hole is the largest hole-like blob that passes the selection; when there is none,
+/// the largest blob that passes it (its contour may be disturbed by dust or burrs: the
+/// voting decides).
+//= spec/detector.md#choosing-the-hole
+//# A candidate MUST be rejected when its polarity is not the configured one (dark by
+//# default), when its semi-major axis lies outside the configured radius range, when its
+//# axis ratio is below `min_axis_ratio`, or when its centre is farther than `near_radius_px`
+//# from `near_px` (the image centre by default).
+//= spec/detector.md#choosing-the-hole
+//# When no candidate or more than one passes, the error MUST list every salient blob with its
+//# centre, semi-axes, polarity and the test it failed or that it was kept.
 fn single_blob<'a>(
     s1: &'a Stage1,
     cfg: &DetectorConfig,
     origin: [f64; 2],
-) -> Result<&'a Blob, DetectError> {
+    dims: [usize; 2],
+) -> Result<(&'a Blob, Option<voting::Vote>), DetectError> {
     let f = cfg.p.downsample;
-    let chosen = s1.blobs.iter().find(|b| b.hole_like).or_else(|| {
+    let verdicts: Vec<Verdict> = s1
+        .blobs
+        .iter()
+        .map(|b| verdict(b, cfg, origin, dims))
+        .collect();
+    let passes = |k: usize| verdicts[k] == Verdict::Kept;
+    let chosen = (0..s1.blobs.len())
+        .find(|&k| passes(k) && s1.blobs[k].hole_like)
+        .or_else(|| (0..s1.blobs.len()).find(|&k| passes(k)));
+    let report = |kept: &dyn Fn(usize) -> Verdict| -> Vec<Candidate> {
         s1.blobs
             .iter()
-            .find(|b| !b.touches_border && b.fit.is_some())
-    });
+            .enumerate()
+            .map(|(k, b)| candidate(b, cfg, origin, kept(k)))
+            .collect()
+    };
     //= spec/detector.md#failures
     //# A hole whose fitted ellipse reaches the border of the image or region MUST be
     //# reported as cut by the border, not fitted.
-    let cut = s1
-        .blobs
-        .iter()
-        .find(|b| b.cut_hole && chosen.is_none_or(|c| b.area >= c.area));
+    let cut = s1.blobs.iter().find(|b| {
+        b.cut_hole
+            && cfg.p.polarity.admits(b.polarity)
+            && chosen.is_none_or(|c| b.area >= s1.blobs[c].area)
+    });
     if let Some(b) = cut {
         let [u, v] = blob_centre(b, f);
         return Err(DetectError::CutByBorder {
@@ -667,26 +1084,75 @@ fn single_blob<'a>(
     //= spec/detector.md#failures
     //# An image with no salient region of at least `min_radius_px` MUST be reported as having no
     //# hole.
+    // Partly visible rims: when no blob passes, the largest blob whose contour holds an
+    // elliptic arc that passes the selection.
+    let partial = if chosen.is_none() {
+        s1.blobs.iter().enumerate().find_map(|(k, b)| {
+            let arc = matches!(
+                verdicts[k],
+                Verdict::TouchesBorder | Verdict::NotElliptic | Verdict::Kept
+            ) && cfg.p.polarity.admits(b.polarity);
+            if !arc {
+                return None;
+            }
+            let v = partial_vote(b, s1, cfg)?;
+            let as_blob = Blob {
+                contour: b.contour.clone(),
+                area: b.area,
+                touches_border: false,
+                fit: Some(v.ellipse),
+                hole_like: true,
+                cut_hole: false,
+                polarity: b.polarity,
+            };
+            (verdict(&as_blob, cfg, origin, dims) == Verdict::Kept).then_some((k, v))
+        })
+    } else {
+        None
+    };
+    if let Some((k, v)) = partial {
+        return Ok((&s1.blobs[k], Some(v)));
+    }
     let Some(first) = chosen else {
         return Err(DetectError::NoHole {
             reason: format!(
-                "no elliptic salient region of radius >= {} px above T_s = {}",
+                "no elliptic salient region of radius >= {} px above T_s = {} passes the selection",
                 cfg.p.min_radius_px, cfg.p.t_s
             ),
+            candidates: report(&|k| {
+                if verdicts[k] == Verdict::Kept {
+                    Verdict::NotElliptic
+                } else {
+                    verdicts[k]
+                }
+            }),
         });
     };
     //= spec/detector.md#failures
     //# When a second hole-like region of at least `several_ratio` of the largest one's area
     //# is present, `detect` MUST fail with "several candidates".
-    let count = s1
-        .blobs
-        .iter()
-        .filter(|b| b.hole_like && b.area >= cfg.p.several_ratio * first.area)
-        .count();
+    let first_area = s1.blobs[first].area;
+    let kept = |k: usize| {
+        passes(k) && s1.blobs[k].hole_like && s1.blobs[k].area >= cfg.p.several_ratio * first_area
+    };
+    let count = (0..s1.blobs.len()).filter(|&k| kept(k)).count();
     if count > 1 {
-        return Err(DetectError::SeveralCandidates { count });
+        return Err(DetectError::SeveralCandidates {
+            count,
+            candidates: report(&|k| {
+                if kept(k) {
+                    Verdict::Kept
+                } else if passes(k) && s1.blobs[k].hole_like {
+                    Verdict::Small
+                } else if passes(k) {
+                    Verdict::NotElliptic
+                } else {
+                    verdicts[k]
+                }
+            }),
+        });
     }
-    Ok(first)
+    Ok((&s1.blobs[first], None))
 }
 
 /// Fails when the ellipse reaches within one pixel of the image edge.
@@ -732,9 +1198,24 @@ fn saliency_snake(
     img: &GreyImage,
     cfg: &DetectorConfig,
     origin: [f64; 2],
-) -> Result<(Ellipse, f64, f64), DetectError> {
-    let s1 = stage1(img, cfg)?;
-    let blob = single_blob(&s1, cfg, origin)?;
+    skip_snake_on_arcs: bool,
+) -> Result<(Ellipse, f64, f64, Ellipse), DetectError> {
+    let dims = [img.width(), img.height()];
+    let mut s1 = stage1(img, cfg)?;
+    //= spec/detector.md#partial-rims
+    //# When no candidate passes and the polarity asked for is not bright, the stage MUST be run
+    //# again with the 90th percentile of the downsampled image as the saliency's reference level.
+    if matches!(
+        single_blob(&s1, cfg, origin, dims),
+        Err(DetectError::NoHole { .. })
+    ) && cfg.p.polarity != Polarity::Bright
+    {
+        let again = stage1_at(img, cfg, Some(()))?;
+        if single_blob(&again, cfg, origin, dims).is_ok() {
+            s1 = again;
+        }
+    }
+    let (blob, partial) = single_blob(&s1, cfg, origin, dims)?;
     let f = cfg.p.downsample;
     let pts = blob.contour.points_f64();
     //= spec/detector.md#voting
@@ -743,19 +1224,46 @@ fn saliency_snake(
     //# `eps_d` of it, and keep the most-voted of `M` candidates.
     //= spec/detector.md#voting
     //# The same image, configuration and seed MUST give the same detection bit for bit.
-    let v = voting::vote(
-        &pts,
-        cfg.p.eps_d_px / f as f64,
-        cfg.p.m_candidates,
-        cfg.p.seed,
-    )
+    let mut arc_only = partial.is_some();
+    let v = match partial {
+        Some(v) => Some(v),
+        None => {
+            let v = voting::vote(
+                &pts,
+                cfg.p.eps_d_px / f as f64,
+                cfg.p.m_candidates,
+                cfg.p.seed,
+            );
+            // A blob that is not hole-like may be a rim cut by an occluder: when the vote's
+            // winner is not a plausible hole, the constrained vote of a partial rim.
+            let plausible = |w: &voting::Vote| {
+                partial_limits(&s1, cfg).admit(&w.ellipse) && rim_covered(&w.ellipse, &pts, cfg)
+            };
+            match v {
+                Some(w) if blob.hole_like || plausible(&w) => Some(w),
+                other => match partial_vote(blob, &s1, cfg) {
+                    Some(w) => {
+                        arc_only = true;
+                        Some(w)
+                    }
+                    None => other,
+                },
+            }
+        }
+    }
     .ok_or_else(|| DetectError::NoHole {
         reason: "no six contour points of the salient region determine an ellipse".into(),
+        candidates: Vec::new(),
     })?;
     let init = v
         .ellipse
         .scaled(f as f64, [(f as f64 - 1.0) / 2.0, (f as f64 - 1.0) / 2.0]);
     check_border(&init, img.width(), img.height(), origin)?;
+    if arc_only && skip_snake_on_arcs {
+        // A partial rim: the snake would follow the occluder's edge where the rim is
+        // hidden; the sub-pixel stage starts from the voted ellipse.
+        return Ok((init, f64::NAN, v.vote_fraction, init));
+    }
     //= spec/detector.md#snake
     //# The snake MUST start from the voted ellipse discretised on the full-resolution
     //# image and stop when fewer than `eps_n` points moved in an iteration.
@@ -766,8 +1274,12 @@ fn saliency_snake(
     })?;
     check_border(&e, img.width(), img.height(), origin)?;
     let (rms, frac) = rms_and_inliers(&e, &s.points, cfg.p.eps_d_px);
-    Ok((e, rms, frac))
+    Ok((e, rms, frac, init))
 }
+
+/// The smallest distance (px) between the bore's edge and a concentric second edge for the
+/// two to be measured apart.
+const MIN_RING_GAP_PX: f64 = 8.0;
 
 /// Spacing of the normals of the sub-pixel passes before the last, in units of
 /// `subpixel_spacing_px`.
@@ -790,13 +1302,20 @@ fn refine_subpixel(
     img: &GreyImage,
     start: Ellipse,
     cfg: &DetectorConfig,
-) -> Result<(Ellipse, f64, f64), DetectError> {
+    cap_px: f64,
+) -> Result<Refined, DetectError> {
     let opts = geometric::RobustOptions {
         tukey_c: cfg.p.tukey_c,
         ..Default::default()
     };
     let mut e = start;
-    let mut out = (start, f64::NAN, 0.0);
+    let mut out = Refined {
+        ellipse: start,
+        rms: f64::NAN,
+        inlier_fraction: 0.0,
+        visible: 0.0,
+        cov: [[f64::NAN; 2]; 2],
+    };
     for pass in 0..cfg.p.subpixel_passes {
         let search = if pass == 0 {
             cfg.p.subpixel_search_px
@@ -809,8 +1328,8 @@ fn refine_subpixel(
         let spacing = cfg.p.subpixel_spacing_px * if last { 1.0 } else { COARSE_SPACING };
         let params = subpixel::SubpixelParams {
             spacing_px: spacing,
-            search_px: search,
-            window_px: cfg.p.subpixel_window_px,
+            search_px: search.min(cap_px),
+            window_px: cfg.p.subpixel_window_px.min(cap_px - 1.0),
         };
         let pts = subpixel::edge_points(img, &e, &params);
         let opts = geometric::RobustOptions {
@@ -823,10 +1342,89 @@ fn refine_subpixel(
                 source,
             }
         })?;
+        let normals = ((e.perimeter() / spacing).round() as usize).max(16);
+        let inliers = fit.inliers.iter().filter(|&&i| i).count();
         e = fit.ellipse;
-        out = (e, fit.rms_px, fit.inlier_fraction);
+        out = Refined {
+            ellipse: e,
+            rms: fit.rms_px,
+            inlier_fraction: fit.inlier_fraction,
+            visible: (inliers as f64 / normals as f64).min(1.0),
+            cov: fit.center_cov_px2,
+        };
     }
     Ok(out)
+}
+
+/// Edge width (px, second moment of the derivative over +-6 px) above which the frame's
+/// edges are located by the blurred-step model.
+pub const MODEL_WIDTH_PX: f64 = 1.8;
+
+/// The blurred-step model pass (spec/detector.md, "Blurred edges on a sloping background"),
+/// when the edge is wider than [`MODEL_WIDTH_PX`]; `None` on a sharp edge.
+//= spec/detector.md#blurred-edges-on-a-sloping-background
+//# When the median edge width over 16 normals exceeds 1.8 px, the edge points MUST be located
+//# by the least-squares fit of the blurred-step model with a linear background and a change of
+//# slope at the edge, with one blur for the frame, and refitted by the robust fit.
+fn model_pass(
+    img: &GreyImage,
+    e: &Ellipse,
+    cfg: &DetectorConfig,
+) -> Result<Option<Refined>, DetectError> {
+    let sign = subpixel::polarity(img, e, cfg.p.subpixel_search_px);
+    match edge_model::edge_width(img, e, 16, 6.0, sign) {
+        Some(w) if w > MODEL_WIDTH_PX => {}
+        _ => return Ok(None),
+    }
+    let sample_normals = edge_model::normals(e, 24);
+    let profiles: Vec<edge_model::Profile> = sample_normals
+        .iter()
+        .filter_map(|&(p, q)| edge_model::sample(img, p, q, 12.0, sign))
+        .collect();
+    let Some(sigma) = edge_model::estimate_sigma(&profiles) else {
+        return Ok(None);
+    };
+    let half = (2.0 * sigma + 1.5).max(4.5);
+    let n = ((e.perimeter() / cfg.p.subpixel_spacing_px).round() as usize).max(16);
+    let pts: Vec<[f64; 2]> = edge_model::normals(e, n)
+        .into_iter()
+        .filter_map(|(p, q)| {
+            let prof = edge_model::sample(img, p, q, half, sign)?;
+            let (x0, _) = edge_model::locate(&prof, sigma, -2.0, 2.0, true)?;
+            Some([p[0] + x0 * q[0], p[1] + x0 * q[1]])
+        })
+        .collect();
+    let opts = geometric::RobustOptions {
+        tukey_c: cfg.p.tukey_c,
+        rounds: 2,
+        ..Default::default()
+    };
+    let fit = geometric::fit_ellipse_robust(&pts, Some(*e), &opts).map_err(|source| {
+        DetectError::Fit {
+            stage: "edge model",
+            source,
+        }
+    })?;
+    let inliers = fit.inliers.iter().filter(|&&i| i).count();
+    Ok(Some(Refined {
+        ellipse: fit.ellipse,
+        rms: fit.rms_px,
+        inlier_fraction: fit.inlier_fraction,
+        visible: (inliers as f64 / n as f64).min(1.0),
+        cov: fit.center_cov_px2,
+    }))
+}
+
+/// The outcome of the sub-pixel stage.
+#[derive(Copy, Clone, Debug)]
+struct Refined {
+    ellipse: Ellipse,
+    rms: f64,
+    inlier_fraction: f64,
+    /// Inlier edge points over the normals of the last pass.
+    visible: f64,
+    /// Covariance of the centre (px^2).
+    cov: [[f64; 2]; 2],
 }
 
 /// Otsu binary of an 8-bit view of `values` (the minority class is the foreground).
@@ -858,6 +1456,7 @@ fn least_squares(
     let binary =
         otsu_binary(&bytes, img.width(), img.height()).ok_or_else(|| DetectError::NoHole {
             reason: "Otsu threshold found a single grey level".into(),
+            candidates: Vec::new(),
         })?;
     let cs = contours::find_contours(&binary);
     let best = cs
@@ -866,6 +1465,7 @@ fn least_squares(
         .max_by(|a, b| a.area().total_cmp(&b.area()))
         .ok_or_else(|| DetectError::NoHole {
             reason: "Otsu segmentation has no region".into(),
+            candidates: Vec::new(),
         })?;
     let r = (best.area() / std::f64::consts::PI).sqrt();
     if r < cfg.p.min_radius_px {
@@ -874,6 +1474,7 @@ fn least_squares(
                 "largest Otsu region has radius {r:.1} px < {} px",
                 cfg.p.min_radius_px
             ),
+            candidates: Vec::new(),
         });
     }
     let pts = best.points_f64();
@@ -912,6 +1513,7 @@ fn hough(
         .collect();
     let binary = otsu_binary(&bytes, ds.width, ds.height).ok_or_else(|| DetectError::NoHole {
         reason: "Otsu threshold found a single grey level".into(),
+        candidates: Vec::new(),
     })?;
     let mut pts: Vec<[f64; 2]> = Vec::new();
     let mut on_border: Vec<bool> = Vec::new();
@@ -928,6 +1530,7 @@ fn hough(
     let r = hough::detect(&pts, a_min, a_max, cfg.p.hough_max_points, 8).ok_or_else(|| {
         DetectError::NoHole {
             reason: "no ellipse in the Hough accumulator".into(),
+            candidates: Vec::new(),
         }
     })?;
     // Voters from contours that touch the border: the arc of a hole cut by the border.
@@ -974,7 +1577,7 @@ fn detect_impl(
     }
     match method {
         Method::SaliencySnake => {
-            let (e, rms, frac) = saliency_snake(img, cfg, origin)?;
+            let (e, rms, frac, _) = saliency_snake(img, cfg, origin, false)?;
             Ok(HoleDetection::from_ellipse(e, rms, frac, method))
         }
         //= spec/detector.md#accuracy
@@ -987,10 +1590,71 @@ fn detect_impl(
         //# The saliency-snake-subpixel method MUST reach a centre RMS error of at most 0.05 px with
         //# burrs or dust and at most 0.02 px under heavy noise or extreme exposure.
         Method::SaliencySnakeSubpixel => {
-            let (e0, _, _) = saliency_snake(img, cfg, origin)?;
-            let (e, rms, frac) = refine_subpixel(img, e0, cfg)?;
+            let (e0, _, _, voted) = saliency_snake(img, cfg, origin, true)?;
+            let mut fit = refine_subpixel(img, e0, cfg, f64::INFINITY)?;
+            //= spec/detector.md#partial-rims
+            //# When the sub-pixel fit from the snake's ellipse sees less than `min_rim_fraction` of
+            //# the rim, the stage MUST be run again from the voted ellipse, and the fit that sees
+            //# more of the rim kept.
+            if fit.visible < cfg.p.min_rim_fraction && voted != e0 {
+                if let Ok(again) = refine_subpixel(img, voted, cfg, f64::INFINITY) {
+                    if again.visible > fit.visible {
+                        fit = again;
+                    }
+                }
+            }
+            let mut e = fit.ellipse;
             check_border(&e, img.width(), img.height(), origin)?;
-            Ok(HoleDetection::from_ellipse(e, rms, frac, method))
+            // Chamfers and countersinks: a second concentric edge (cheap test first).
+            let mut outer = None;
+            match rings::second_edge(img, &e, MIN_RING_GAP_PX) {
+                Some(rings::SecondEdge::Inside(rho)) => {
+                    let cap = 0.45 * (1.0 - rho) * e.b;
+                    if let Ok(fb) = refine_subpixel(img, rings::concentric(&e, rho), cfg, cap) {
+                        outer = Some(e);
+                        fit = fb;
+                        e = fb.ellipse;
+                    }
+                }
+                Some(rings::SecondEdge::Outside(rho)) => {
+                    let cap = 0.45 * (rho - 1.0) * e.b;
+                    if let Ok(fo) = refine_subpixel(img, rings::concentric(&e, rho), cfg, cap) {
+                        outer = Some(fo.ellipse);
+                    }
+                }
+                None => {}
+            }
+            // Defocus: a wide edge is located by the blurred-step model instead.
+            if let Some(m) = model_pass(img, &e, cfg)? {
+                fit = Refined {
+                    visible: fit.visible.min(m.visible),
+                    ..m
+                };
+                e = fit.ellipse;
+            }
+            //= spec/detector.md#partial-rims
+            //# A hole whose final edge points, inliers of the robust fit, number less than
+            //# `min_rim_fraction` of the final pass's normals MUST be refused as hidden, with its
+            //# visible fraction in the error.
+            if fit.visible < cfg.p.min_rim_fraction {
+                return Err(DetectError::RimHidden {
+                    visible_fraction: fit.visible,
+                    minimum: cfg.p.min_rim_fraction,
+                    u: e.cu + origin[0],
+                    v: e.cv + origin[1],
+                });
+            }
+            let mut d = HoleDetection::from_ellipse(e, fit.rms, fit.inlier_fraction, method);
+            d.rim_visible_fraction = Some(fit.visible);
+            d.center_cov_px2 = Some(fit.cov);
+            d.outer_edge = outer.map(|o| OuterEdge {
+                center: PixelPoint::new(o.cu, o.cv),
+                semi_major: Pixels(o.a),
+                semi_minor: Pixels(o.b),
+                angle: Radians(o.angle),
+                concentricity: Pixels((o.cu - e.cu).hypot(o.cv - e.cv)),
+            });
+            Ok(d)
         }
         Method::LeastSquares => least_squares(img, cfg, origin),
         Method::Hough => hough(img, cfg, origin),
@@ -1064,7 +1728,7 @@ pub fn find_hole_regions(
     let mut out: Vec<HoleCandidate> = s1
         .blobs
         .iter()
-        .filter(|b| b.hole_like)
+        .filter(|b| b.hole_like && cfg.p.polarity.admits(b.polarity))
         .map(|b| {
             let (mut u0, mut v0, mut u1, mut v1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
             for p in &b.contour.points {
