@@ -435,3 +435,171 @@ fn the_shortest_interval_takes_the_first_of_equally_short_ones() {
     let i = coverage_interval(&v, 0.5, IntervalKind::Shortest).unwrap();
     assert_eq!((i.low, i.high), (0.0, 5.0));
 }
+
+#[test]
+fn a_joint_group_followed_by_a_scalar_fills_the_right_slots() {
+    // Slots 0-1: a joint pair; slot 2: a constant normal after it. Its covariance block and
+    // its samples are where the input vector says.
+    let set = InputSet {
+        entries: vec![
+            InputEntry::Scalar(Distribution::Normal { mean: 0.0, sd: 3.0 }),
+            InputEntry::Joint(CorrelatedNormals::from_correlation(
+                vec![1.0, 2.0],
+                &[1.0, 2.0],
+                &[1.0, 0.25, 0.25, 1.0],
+            )),
+            InputEntry::Scalar(Distribution::Normal {
+                mean: 100.0,
+                sd: 0.0,
+            }),
+        ],
+        correlated: vec![],
+    };
+    let u = set.covariance();
+    #[rustfmt::skip]
+    let want = [
+        9.0, 0.0, 0.0, 0.0,
+        0.0, 1.0, 0.5, 0.0,
+        0.0, 0.5, 4.0, 0.0,
+        0.0, 0.0, 0.0, 0.0,
+    ];
+    assert_eq!(u, want.to_vec());
+    let sampler = set.sampler().unwrap();
+    assert!(!sampler.is_empty() && sampler.len() == 4);
+    assert!(InputSet::default().sampler().unwrap().is_empty());
+    let model = FnModel::new(4, 4, |x: &[f64], y: &mut [f64]| y.copy_from_slice(x));
+    let s = MonteCarlo {
+        seed: 2,
+        threads: 1,
+    }
+    .simulate(&model, &set, 0..1000, &|_| {})
+    .unwrap();
+    assert!(s.column(3).iter().all(|v| *v == 100.0));
+    let m1 = s.column(1).iter().sum::<f64>() / 1000.0;
+    assert!((m1 - 1.0).abs() < 0.2, "{m1}");
+}
+
+#[test]
+fn the_coverage_ellipse_radius_is_the_pm_th_mahalanobis_distance() {
+    // A fixed, skewed sample of 40 pairs; U from it (M - 1), U^-1 by hand, k_p the
+    // ceil(0.9 * 40) = 36th smallest distance.
+    let x: Vec<f64> = (0..40)
+        .map(|i| ((i * 7) % 13) as f64 * 0.1 + 0.01 * i as f64)
+        .collect();
+    let y: Vec<f64> = (0..40)
+        .map(|i| ((i * 5) % 11) as f64 * 0.2 - x[i])
+        .collect();
+    let s = summarise_xy(&x, &y, 0.9, None).unwrap();
+    let (mx, my) = (s.estimate[0], s.estimate[1]);
+    let u = s.covariance;
+    let det = u[0][0] * u[1][1] - u[0][1] * u[1][0];
+    let mut d: Vec<f64> = x
+        .iter()
+        .zip(&y)
+        .map(|(a, b)| {
+            let (dx, dy) = (a - mx, b - my);
+            ((u[1][1] * dx * dx - 2.0 * u[0][1] * dx * dy + u[0][0] * dy * dy) / det).sqrt()
+        })
+        .collect();
+    d.sort_by(f64::total_cmp);
+    assert!(
+        (s.ellipse.k_p - d[35]).abs() < 1e-12,
+        "{} vs {}",
+        s.ellipse.k_p,
+        d[35]
+    );
+}
+
+#[test]
+fn budget_shares_are_zero_when_the_output_has_no_uncertainty() {
+    let model = FnModel::new(1, 1, |x: &[f64], y: &mut [f64]| y[0] = 2.0 * x[0]);
+    let inputs = InputSet::independent([Distribution::Normal { mean: 1.0, sd: 0.0 }]);
+    let guf = gum_framework(&model, &inputs, 0.95).unwrap();
+    let rows = drillvision_uncertainty::gum::budget_rows(
+        &guf,
+        &inputs,
+        &["a".to_string()],
+        &["mm".to_string()],
+        0,
+    );
+    assert_eq!(rows[0].share, 0.0);
+}
+
+#[test]
+fn the_adaptive_run_keeps_every_blocks_trials() {
+    let model = FnModel::new(1, 1, |_: &[f64], y: &mut [f64]| y[0] = 2.5);
+    let inputs = InputSet::independent([Distribution::Normal { mean: 0.0, sd: 1.0 }]);
+    let cfg = AdaptiveConfig {
+        block_size: Some(1000),
+        max_trials: 100_000,
+        ..AdaptiveConfig::new(2)
+    };
+    let run = MonteCarlo {
+        seed: 1,
+        threads: 1,
+    }
+    .adaptive(&model, &inputs, &cfg, &|_| {})
+    .unwrap();
+    // The block is at least J(0.95) = 2000 trials (JCGM 101 7.9.4), whatever is asked.
+    assert_eq!(run.block_size, 2000);
+    assert_eq!(run.samples.trials() as u64, run.blocks * run.block_size);
+    assert_eq!(run.samples.trials(), 4000);
+}
+
+#[test]
+fn numerical_tolerance_rounds_up_to_one_more_digit_below_one() {
+    // 0.0996 with one significant digit: c = 9.96 x 10^-2 rounds to 10 x 10^-2 = 1 x 10^-1,
+    // so delta = 0.05 (JCGM 101 7.9.2's rule with the carry).
+    assert!((numerical_tolerance(0.0996, 1) - 0.05).abs() < 1e-15);
+}
+
+#[test]
+fn ln_gamma_on_both_sides_of_one_half() {
+    use drillvision_uncertainty::special::ln_gamma;
+    // Python's math.lgamma (the C library's): ln Gamma(0.25), ln Gamma(0.1), and
+    // ln Gamma(5) = ln 24.
+    assert!((ln_gamma(0.25) - 1.288_022_524_698_077_2).abs() < 1e-12);
+    assert!((ln_gamma(0.1) - 2.252_712_651_734_205_5).abs() < 1e-12);
+    assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-12);
+}
+
+#[test]
+fn the_t_quantile_of_an_impossible_probability_or_dof_is_nan() {
+    use drillvision_uncertainty::special::student_t_quantile;
+    for (p, nu) in [
+        (1.5, 3.0),
+        (-0.1, 3.0),
+        (0.0, 3.0),
+        (0.5, 0.0),
+        (0.7, -1.0),
+        (0.7, f64::NAN),
+    ] {
+        assert!(student_t_quantile(p, nu).is_nan(), "{p} {nu}");
+    }
+}
+
+#[test]
+fn a_coverage_interval_says_how_many_trials_it_needs() {
+    use drillvision_uncertainty::summary::{coverage_interval, IntervalKind};
+    use drillvision_uncertainty::UncertaintyError;
+    let v: Vec<f64> = (0..10).map(f64::from).collect();
+    match coverage_interval(&v, 0.95, IntervalKind::Symmetric) {
+        // ceil(1 / 0.05) + 1 = 21.
+        Err(UncertaintyError::TooFewTrials { needed, .. }) => assert_eq!(needed, 21),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn histogram_bins_and_the_fraction_at_most() {
+    use drillvision_uncertainty::summary::{fraction_at_most, Histogram};
+    // 0..=9 in 5 bins: width 9/5 = 1.8 from 0; two values per bin.
+    let v: Vec<f64> = (0..10).map(f64::from).collect();
+    let h = Histogram::of(&v, 5);
+    assert_eq!((h.low, h.width), (0.0, 1.8));
+    assert_eq!(h.counts, vec![2, 2, 2, 2, 2]);
+    // All equal: width 1 (a bin of unit width), every value in the first bin.
+    let c = Histogram::of(&[3.0; 4], 5);
+    assert_eq!((c.width, c.counts[0]), (1.0, 4));
+    assert_eq!(fraction_at_most(&[1.0, 2.0, 3.0, 4.0], 2.5), 0.5);
+}
