@@ -25,8 +25,8 @@ pub mod html;
 pub mod plot;
 pub mod report;
 pub mod simulated_cell;
-pub mod table1_joint;
 pub mod slurm;
+pub mod table1_joint;
 pub mod vision;
 pub mod whatif;
 
