@@ -534,12 +534,17 @@ fn the_adaptive_run_keeps_every_blocks_trials() {
         max_trials: 100_000,
         ..AdaptiveConfig::new(2)
     };
+    let seen = std::sync::atomic::AtomicU64::new(0);
     let run = MonteCarlo {
         seed: 1,
         threads: 1,
     }
-    .adaptive(&model, &inputs, &cfg, &|_| {})
+    .adaptive(&model, &inputs, &cfg, &|t| {
+        seen.fetch_max(t, std::sync::atomic::Ordering::Relaxed);
+    })
     .unwrap();
+    // Progress counts the trials of every block, up to the total.
+    assert_eq!(seen.load(std::sync::atomic::Ordering::Relaxed), 4000);
     // The block is at least J(0.95) = 2000 trials (JCGM 101 7.9.4), whatever is asked.
     assert_eq!(run.block_size, 2000);
     assert_eq!(run.samples.trials() as u64, run.blocks * run.block_size);
