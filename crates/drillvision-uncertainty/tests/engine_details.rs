@@ -608,3 +608,123 @@ fn histogram_bins_and_the_fraction_at_most() {
     assert_eq!((c.width, c.counts[0]), (1.0, 4));
     assert_eq!(fraction_at_most(&[1.0, 2.0, 3.0, 4.0], 2.5), 0.5);
 }
+
+#[test]
+fn a_curvilinear_trapezoid_may_have_the_largest_d_but_not_more() {
+    // d = (b - a) / 2 is the triangle-like limit (JCGM 101 6.4.3): allowed; beyond it refused.
+    let ok = Distribution::CurvilinearTrapezoid {
+        a: 0.0,
+        b: 2.0,
+        d: 1.0,
+    };
+    assert!(ok.validate().is_ok());
+    let bad = Distribution::CurvilinearTrapezoid {
+        a: 0.0,
+        b: 2.0,
+        d: 1.0 + 1e-9,
+    };
+    assert!(bad.validate().is_err());
+}
+
+#[test]
+fn cholesky_of_a_full_three_by_three_matrix_reproduces_it() {
+    // V = [[4, 2, 2], [2, 5, 3], [2, 3, 6]]: L by hand = [[2, 0, 0], [1, 2, 0], [1, 1, 2]].
+    let g = CorrelatedNormals {
+        mean: vec![0.0; 3],
+        covariance: vec![4.0, 2.0, 2.0, 2.0, 5.0, 3.0, 2.0, 3.0, 6.0],
+    };
+    let l = g.cholesky().unwrap();
+    let want = [2.0, 0.0, 0.0, 1.0, 2.0, 0.0, 1.0, 1.0, 2.0];
+    for (a, b) in l.iter().zip(want) {
+        assert!((a - b).abs() < 1e-12, "{l:?}");
+    }
+    // An asymmetry above the rounding slack (1e-12 relative) is refused, one below it is not.
+    let mut asym = g.clone();
+    asym.covariance[1] = 2.0 + 1e-9;
+    assert!(asym.cholesky().is_err());
+    let mut round = g.clone();
+    round.covariance[1] = 2.0 + 1e-15;
+    assert!(round.cholesky().is_ok());
+}
+
+#[test]
+fn a_joint_group_larger_than_sixteen_is_sampled() {
+    // 20 independent unit normals as one joint group (the sampler's heap path).
+    let n = 20;
+    let mut cov = vec![0.0; n * n];
+    for i in 0..n {
+        cov[i * n + i] = 1.0;
+    }
+    let set = InputSet {
+        entries: vec![InputEntry::Joint(CorrelatedNormals {
+            mean: (0..n).map(|i| i as f64).collect(),
+            covariance: cov,
+        })],
+        correlated: vec![],
+    };
+    assert!(!set.is_empty() && InputSet::default().is_empty());
+    let model = FnModel::new(n, n, |x: &[f64], y: &mut [f64]| y.copy_from_slice(x));
+    let s = MonteCarlo {
+        seed: 4,
+        threads: 1,
+    }
+    .simulate(&model, &set, 0..2000, &|_| {})
+    .unwrap();
+    for j in 0..n {
+        let m = s.column(j).iter().sum::<f64>() / 2000.0;
+        assert!((m - j as f64).abs() < 0.15, "{j}: {m}");
+    }
+}
+
+#[test]
+fn welch_satterthwaite_with_only_normal_inputs_is_infinite() {
+    let model = FnModel::new(2, 1, |x: &[f64], y: &mut [f64]| y[0] = x[0] + x[1]);
+    let inputs = InputSet::independent([
+        Distribution::Normal { mean: 0.0, sd: 1.0 },
+        Distribution::Normal { mean: 0.0, sd: 0.0 },
+    ]);
+    let g = gum_framework(&model, &inputs, 0.95).unwrap();
+    assert!(g.effective_dof[0].is_infinite());
+}
+
+#[test]
+fn a_non_finite_output_names_its_trial_and_output() {
+    use drillvision_uncertainty::UncertaintyError;
+    // Output 1 is infinite when x > 2 (about 2.3 % of the trials): the first such trial is named.
+    let model = FnModel::new(1, 2, |x: &[f64], y: &mut [f64]| {
+        y[0] = x[0];
+        y[1] = if x[0] > 2.0 { f64::INFINITY } else { 0.0 };
+    });
+    let inputs = InputSet::independent([Distribution::Normal { mean: 0.0, sd: 1.0 }]);
+    let mc = MonteCarlo {
+        seed: 8,
+        threads: 1,
+    };
+    let s = mc
+        .simulate(
+            &FnModel::new(1, 1, |x: &[f64], y: &mut [f64]| y[0] = x[0]),
+            &inputs,
+            0..5000,
+            &|_| {},
+        )
+        .unwrap();
+    let first = s.column(0).iter().position(|v| *v > 2.0).unwrap() as u64;
+    match mc.simulate(&model, &inputs, 0..5000, &|_| {}) {
+        Err(UncertaintyError::NonFiniteOutput { output, trial }) => {
+            assert_eq!((output, trial), (1, first));
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_coverage_probability_outside_zero_one_is_refused() {
+    use drillvision_uncertainty::summary::{coverage_interval, IntervalKind};
+    let v: Vec<f64> = (0..100).map(f64::from).collect();
+    for p in [0.0, 1.0, 1.5, -0.5, f64::NAN] {
+        assert!(
+            coverage_interval(&v, p, IntervalKind::Symmetric).is_err(),
+            "{p}"
+        );
+    }
+}
