@@ -685,6 +685,13 @@ fn welch_satterthwaite_with_only_normal_inputs_is_infinite() {
     ]);
     let g = gum_framework(&model, &inputs, 0.95).unwrap();
     assert!(g.effective_dof[0].is_infinite());
+    // With no uncertainty at all (u_c = 0): still infinite, not 0/0.
+    let none = InputSet::independent([
+        Distribution::Normal { mean: 0.0, sd: 0.0 },
+        Distribution::Normal { mean: 1.0, sd: 0.0 },
+    ]);
+    let g = gum_framework(&model, &none, 0.95).unwrap();
+    assert!(g.effective_dof[0].is_infinite(), "{}", g.effective_dof[0]);
 }
 
 #[test]
