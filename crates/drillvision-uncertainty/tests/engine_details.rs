@@ -735,3 +735,34 @@ fn a_coverage_probability_outside_zero_one_is_refused() {
         );
     }
 }
+
+#[test]
+fn the_adaptive_history_records_the_trials_of_each_step() {
+    let model = FnModel::new(1, 1, |x: &[f64], y: &mut [f64]| y[0] = x[0]);
+    let inputs = InputSet::independent([Distribution::Normal { mean: 0.0, sd: 1.0 }]);
+    let cfg = AdaptiveConfig {
+        block_size: Some(3000),
+        max_trials: 60_000,
+        ..AdaptiveConfig::new(1)
+    };
+    let run = MonteCarlo {
+        seed: 2,
+        threads: 1,
+    }
+    .adaptive(&model, &inputs, &cfg, &|_| {})
+    .unwrap();
+    assert!(run.converged);
+    for step in &run.history {
+        assert_eq!(step.trials, step.blocks * 3000);
+    }
+}
+
+#[test]
+fn the_normal_quantile_outside_zero_one_is_nan() {
+    use drillvision_uncertainty::special::normal_quantile;
+    for p in [1.5, -0.5, f64::NAN, f64::INFINITY] {
+        assert!(normal_quantile(p).is_nan(), "{p}");
+    }
+    assert_eq!(normal_quantile(0.0), f64::NEG_INFINITY);
+    assert_eq!(normal_quantile(1.0), f64::INFINITY);
+}
