@@ -256,6 +256,45 @@ const DIGITS: [[u8; 5]; 10] = [
     [7, 5, 7, 1, 7],
 ];
 
+/// An RGB copy of a grey image to draw on, saved as PNG (atomically).
+struct Canvas {
+    rgb: image::RgbImage,
+}
+
+impl Canvas {
+    fn of(img: &GreyImage) -> Self {
+        let grey = img.to_u8();
+        let mut rgb = image::RgbImage::new(img.width() as u32, img.height() as u32);
+        for (px, &g) in rgb.pixels_mut().zip(grey.iter()) {
+            *px = image::Rgb([g, g, g]);
+        }
+        Self { rgb }
+    }
+
+    /// Colours the pixel nearest `(u, v)`; points outside the image are skipped.
+    fn put(&mut self, u: f64, v: f64, c: [u8; 3]) {
+        let (x, y) = (u.round(), v.round());
+        if x >= 0.0
+            && y >= 0.0
+            && x < f64::from(self.rgb.width())
+            && y < f64::from(self.rgb.height())
+        {
+            self.rgb.put_pixel(x as u32, y as u32, image::Rgb(c));
+        }
+    }
+
+    fn save(self, path: &Path) -> Result<(), String> {
+        let mut bytes = Vec::new();
+        image::DynamicImage::ImageRgb8(self.rgb)
+            .write_to(
+                &mut std::io::Cursor::new(&mut bytes),
+                image::ImageFormat::Png,
+            )
+            .map_err(|e| e.to_string())?;
+        drillvision::atomic_file::write(path, &bytes).map_err(|e| e.to_string())
+    }
+}
+
 //= spec/detector.md#cli
 //# When detection fails with candidates, `drillvision detect --overlay` MUST draw each
 //# candidate's ellipse, yellow when kept and blue when rejected, with its number in the error
@@ -265,19 +304,8 @@ fn write_candidates(
     cands: &[detect::Candidate],
     path: &Path,
 ) -> Result<(), String> {
-    let (w, h) = (img.width(), img.height());
-    let grey = img.to_u8();
-    let mut rgb = image::RgbImage::new(w as u32, h as u32);
-    for (i, px) in rgb.pixels_mut().enumerate() {
-        let g = grey[i];
-        *px = image::Rgb([g, g, g]);
-    }
-    let mut put = |u: f64, v: f64, c: [u8; 3]| {
-        let (x, y) = (u.round(), v.round());
-        if x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h {
-            rgb.put_pixel(x as u32, y as u32, image::Rgb(c));
-        }
-    };
+    let mut canvas = Canvas::of(img);
+    let mut put = |u: f64, v: f64, c: [u8; 3]| canvas.put(u, v, c);
     for (k, c) in cands.iter().enumerate() {
         let colour = if c.verdict == detect::Verdict::Kept {
             [255, 255, 0]
@@ -318,30 +346,12 @@ fn write_candidates(
             }
         }
     }
-    let mut bytes = Vec::new();
-    image::DynamicImage::ImageRgb8(rgb)
-        .write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )
-        .map_err(|e| e.to_string())?;
-    drillvision::atomic_file::write(path, &bytes).map_err(|e| e.to_string())
+    canvas.save(path)
 }
 
 fn write_overlay(img: &GreyImage, d: &HoleDetection, path: &Path) -> Result<(), String> {
-    let (w, h) = (img.width(), img.height());
-    let grey = img.to_u8();
-    let mut rgb = image::RgbImage::new(w as u32, h as u32);
-    for (i, px) in rgb.pixels_mut().enumerate() {
-        let g = grey[i];
-        *px = image::Rgb([g, g, g]);
-    }
-    let mut put = |u: f64, v: f64, c: [u8; 3]| {
-        let (x, y) = (u.round(), v.round());
-        if x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h {
-            rgb.put_pixel(x as u32, y as u32, image::Rgb(c));
-        }
-    };
+    let mut canvas = Canvas::of(img);
+    let mut put = |u: f64, v: f64, c: [u8; 3]| canvas.put(u, v, c);
     let e = d.ellipse();
     let n = (e.perimeter() * 2.0).ceil().max(64.0) as usize;
     for k in 0..n {
@@ -355,14 +365,7 @@ fn write_overlay(img: &GreyImage, d: &HoleDetection, path: &Path) -> Result<(), 
         put(e.cu, e.cv + s, [0, 255, 0]);
         s += 0.5;
     }
-    let mut bytes = Vec::new();
-    image::DynamicImage::ImageRgb8(rgb)
-        .write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )
-        .map_err(|e| e.to_string())?;
-    drillvision::atomic_file::write(path, &bytes).map_err(|e| e.to_string())
+    canvas.save(path)
 }
 
 //= spec/detector.md#cli

@@ -8,27 +8,11 @@
 //! scratches (a few directions) do not move them.
 
 use super::ellipse::Ellipse;
+use super::subpixel::bilinear;
 use crate::image::GreyImage;
 
 /// Directions sampled per level.
 const DIRECTIONS: usize = 64;
-
-/// Bilinear interpolation; `None` outside the image.
-fn bilinear(img: &GreyImage, u: f64, v: f64) -> Option<f64> {
-    let (w, h) = (img.width(), img.height());
-    if !(u >= 0.0 && v >= 0.0 && u <= (w - 1) as f64 && v <= (h - 1) as f64) {
-        return None;
-    }
-    let (u0, v0) = (u.floor() as usize, v.floor() as usize);
-    let (u1, v1) = ((u0 + 1).min(w - 1), (v0 + 1).min(h - 1));
-    let (fu, fv) = (u - u0 as f64, v - v0 as f64);
-    let p = img.pixels();
-    let at = |x: usize, y: usize| f64::from(p[y * w + x]);
-    Some(
-        (1.0 - fv) * ((1.0 - fu) * at(u0, v0) + fu * at(u1, v0))
-            + fv * ((1.0 - fu) * at(u0, v1) + fu * at(u1, v1)),
-    )
-}
 
 /// The median level on the ellipse of normalised radius `rho` (`None`: fewer than half of
 /// the directions inside the image).

@@ -46,9 +46,9 @@ pub struct SubpixelParams {
 /// Sample step along a normal (px).
 const STEP: f64 = 0.5;
 
-/// Bilinear interpolation; `None` outside the image.
+/// Bilinear interpolation; `None` outside the image (also the ring scan of `rings`).
 #[inline(always)]
-fn bilinear(img: &GreyImage, u: f64, v: f64) -> Option<f64> {
+pub(crate) fn bilinear(img: &GreyImage, u: f64, v: f64) -> Option<f64> {
     let (w, h) = (img.width(), img.height());
     if !(u >= 0.0 && v >= 0.0 && u <= (w - 1) as f64 && v <= (h - 1) as f64) {
         return None;
