@@ -2,8 +2,10 @@
 //! computed from the robot's actual pose and the true camera; image rendering and detection
 //! are exercised in `measure_cell.rs`).
 
-use drillvision::calib::{Board, BoardEstimator, Calibration, ImageIdentity};
-use drillvision::camera::{Camera, CameraError, Frame};
+mod geometry_cell;
+use geometry_cell::{calibration, BlankCamera};
+
+use drillvision::calib::Calibration;
 use drillvision::image::GreyImage;
 use drillvision::measure::{
     feature_search, measure_iterative, measure_once, IterativeConfig, Located, MeasureError,
@@ -18,57 +20,8 @@ fn tr(x: f64, y: f64, z: f64) -> Pose {
     Pose::from_translation(SpacePoint::new(x, y, z))
 }
 
-/// A camera that delivers blank frames of the calibrated size (the locator below computes the
-/// hole centre from the cell's geometry instead of the pixels).
-struct BlankCamera(usize, usize);
-
-impl Camera for BlankCamera {
-    fn grab(&mut self) -> Result<Frame, CameraError> {
-        Ok(Frame {
-            image: GreyImage::from_u8(self.0, self.1, &vec![0u8; self.0 * self.1]).unwrap(),
-            frame_id: 0,
-            timestamp_ns: 0,
-        })
-    }
-    fn set_exposure_us(&mut self, e: f64) -> Result<f64, CameraError> {
-        Ok(e)
-    }
-    fn exposure_us(&self) -> Result<f64, CameraError> {
-        Ok(1000.0)
-    }
-    fn set_gain_db(&mut self, g: f64) -> Result<f64, CameraError> {
-        Ok(g)
-    }
-    fn gain_db(&self) -> Result<f64, CameraError> {
-        Ok(0.0)
-    }
-}
-
 fn cam() -> TrueCamera {
     TrueCamera::paper(60.0, 0.4, -0.3, 0.012, 0.0, 0.0)
-}
-
-/// Calibration from the exact board-hole images of the true camera.
-fn calibration(cam: &TrueCamera) -> Calibration {
-    let b = Board::paper();
-    let centres: Vec<_> = b
-        .holes
-        .iter()
-        .map(|q| {
-            cam.project_drill(SpacePoint::new(q.x, q.y - 60.0, 0.0))
-                .unwrap()
-        })
-        .collect();
-    Calibration::from_centres(
-        &centres,
-        cam.width,
-        cam.height,
-        &b,
-        BoardEstimator::LeastSquares,
-        2.0,
-        ImageIdentity::of_bytes("geometry", b"exact"),
-    )
-    .unwrap()
 }
 
 /// The workpiece hole, and a pose that puts the calibrated camera TCP at its nominal position.

@@ -2,8 +2,9 @@
 //! (spec/robot-link.md): a full iterative measurement, a connection dropped mid-move, malformed
 //! replies, a controller that stops answering, refused moves.
 
-use drillvision::calib::{Board, BoardEstimator, Calibration, ImageIdentity};
-use drillvision::camera::{Camera, CameraError, Frame};
+mod geometry_cell;
+use geometry_cell::{calibration, BlankCamera};
+
 use drillvision::image::GreyImage;
 use drillvision::measure::{measure_iterative, IterativeConfig, Located};
 use drillvision::pose::SpacePoint;
@@ -18,55 +19,8 @@ fn tr(x: f64, y: f64, z: f64) -> Pose {
     Pose::from_translation(SpacePoint::new(x, y, z))
 }
 
-/// Blank frames of the calibrated size; the locator computes the hole from the geometry.
-struct BlankCamera;
-
-impl Camera for BlankCamera {
-    fn grab(&mut self) -> Result<Frame, CameraError> {
-        Ok(Frame {
-            image: GreyImage::from_u8(1296, 966, &vec![0u8; 1296 * 966]).unwrap(),
-            frame_id: 0,
-            timestamp_ns: 0,
-        })
-    }
-    fn set_exposure_us(&mut self, e: f64) -> Result<f64, CameraError> {
-        Ok(e)
-    }
-    fn exposure_us(&self) -> Result<f64, CameraError> {
-        Ok(1000.0)
-    }
-    fn set_gain_db(&mut self, g: f64) -> Result<f64, CameraError> {
-        Ok(g)
-    }
-    fn gain_db(&self) -> Result<f64, CameraError> {
-        Ok(0.0)
-    }
-}
-
 fn cam() -> TrueCamera {
     TrueCamera::paper(60.0, 0.4, -0.3, 0.012, 0.0, 0.0)
-}
-
-fn calibration(cam: &TrueCamera) -> Calibration {
-    let b = Board::paper();
-    let centres: Vec<_> = b
-        .holes
-        .iter()
-        .map(|q| {
-            cam.project_drill(SpacePoint::new(q.x, q.y - 60.0, 0.0))
-                .unwrap()
-        })
-        .collect();
-    Calibration::from_centres(
-        &centres,
-        cam.width,
-        cam.height,
-        &b,
-        BoardEstimator::LeastSquares,
-        2.0,
-        ImageIdentity::of_bytes("geometry", b"exact"),
-    )
-    .unwrap()
 }
 
 fn start_pose() -> Pose {
@@ -124,7 +78,7 @@ fn servo(robot: &mut dyn Robot, seen: &SimRobot) -> drillvision::measure::Measur
         }))
     };
     measure_iterative(
-        &mut BlankCamera,
+        &mut BlankCamera(1296, 966),
         robot,
         &cal,
         &t_w_b,
