@@ -101,3 +101,10 @@ fn the_readme_figures_of_the_joint_comparison() {
         }
     }
 }
+
+#[test]
+fn no_session_or_no_distance_is_an_error_not_a_panic() {
+    let (budget, _) = Budget::load(PAPER).unwrap();
+    assert!(compare(&budget, &TABLE1_DISTANCES, Sharing::Session, 0, 1).is_err());
+    assert!(compare(&budget, &[], Sharing::Session, 10, 1).is_err());
+}

@@ -46,7 +46,7 @@ pub struct JointComparison {
 //# per-session inputs, and the comparison MUST state the probability that six holes give a
 //# mean distance at least Table 1's and that all six are at least as far as Table 1's nearest.
 /// Simulates `sessions` sessions of `distances.len()` holes of `budget` (seeded) and compares
-/// them with the observed `distances` (mm).
+/// them with the observed `distances` (mm); no session or no distance is an error.
 pub fn compare(
     budget: &Budget,
     distances: &[f64],
@@ -54,10 +54,19 @@ pub fn compare(
     sessions: usize,
     seed: u64,
 ) -> Result<JointComparison, BudgetError> {
+    if sessions == 0 || distances.is_empty() {
+        return Err(BudgetError::Budget {
+            path: "<Table 1 comparison>".into(),
+            message: format!(
+                "needs at least one session and one distance (got {sessions} sessions, {} distances)",
+                distances.len()
+            ),
+        });
+    }
     let model = budget.model()?;
     let sampler: InputSampler = budget.input_set().sampler()?;
     let n = model.input_count();
-    let k = distances.len().max(1);
+    let k = distances.len();
     let mut shared = vec![false; n];
     if sharing != Sharing::Independent {
         for &j in idx::PER_SESSION {
@@ -92,12 +101,12 @@ pub fn compare(
     let observed_mean = distances.iter().sum::<f64>() / k as f64;
     let observed_min = distances.iter().copied().fold(f64::INFINITY, f64::min);
     let share = |v: &[f64], f: &dyn Fn(f64) -> bool| {
-        v.iter().filter(|d| f(**d)).count() as f64 / v.len().max(1) as f64
+        v.iter().filter(|d| f(**d)).count() as f64 / v.len() as f64
     };
     let p_mean_at_least = share(&means, &|m| m >= observed_mean);
     let p_min_at_least = share(&mins, &|m| m >= observed_min);
     means.sort_by(f64::total_cmp);
-    let q = |p: f64| means[((p * sessions as f64) as usize).min(sessions.saturating_sub(1))];
+    let q = |p: f64| means[((p * sessions as f64) as usize).min(sessions - 1)];
     Ok(JointComparison {
         sessions,
         observed_mean,
