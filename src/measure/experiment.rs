@@ -36,7 +36,6 @@ use crate::camera::Camera;
 use crate::detect::{self, DetectError, DetectorConfig};
 use crate::equations::eq04_camera_cs_calibration_error as eq04;
 use crate::equations::eq05_camera_tcp_calibration_error as eq05;
-use crate::equations::eq06_drill_to_intermediate::drill_tcp_to_intermediate;
 use crate::image::GreyImage;
 use crate::pose::{HomogeneousMatrix, SmallPoseError, SpacePoint};
 use crate::robot::{
@@ -339,7 +338,7 @@ pub fn run(
     )?;
 
     // Truth of the calibration: T_T_I = T_D_T^-1 T_D_I (eq. 6 for T_D_I).
-    let t_t_i = cam.t_d_t.inverse() * drill_tcp_to_intermediate(cfg.board.mandril_offset);
+    let t_t_i = cam.t_t_i(cfg.board.mandril_offset);
     let he = hand_eye_pose(&cal)?;
     // The direct calibration's error E' (eq. 5): the estimated camera TCP in the true one.
     let e_direct = SmallPoseError::of_pose(&(cam.t_d_t.inverse() * he));
@@ -376,7 +375,7 @@ pub fn run(
         kx_rel_error: cal.kx_mm_per_px / cam.kx - 1.0,
         ky_mm_per_px: cal.ky_mm_per_px,
         ky_rel_error: cal.ky_mm_per_px / cam.ky - 1.0,
-        alpha_error_mrad: (cal.alpha_rad - yaw(&t_t_i)) * 1e3,
+        alpha_error_mrad: (cal.alpha_rad - cam.alpha(cfg.board.mandril_offset)) * 1e3,
         x0_error_um: (cal.x0_mm - t_t_i.translation_part().x) * 1e3,
         y0_error_um: (cal.y0_mm - t_t_i.translation_part().y) * 1e3,
         residual_rms_px: cal.residual_rms_px,
@@ -638,13 +637,6 @@ pub fn run(
         board_image,
         recs,
     ))
-}
-
-/// The rotation angle about Z of a pose whose Z axis is (nearly) the frame's Z axis:
-/// `atan2(R_10, R_00)`.
-fn yaw(p: &Pose) -> f64 {
-    let r = p.rotation_matrix();
-    r[1][0].atan2(r[0][0])
 }
 
 /// A small extension so the tracker seed is drawn from the same stream.

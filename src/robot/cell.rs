@@ -51,6 +51,20 @@ impl TrueCamera {
         }
     }
 
+    /// The true `T_T_I` of eq. (7): the board's intermediate frame (eq. 6, mandril offset
+    /// `l`) in the true camera TCP, what the calibration's alpha, x0, y0 estimate.
+    pub fn t_t_i(&self, l: Millimetres) -> Pose {
+        self.t_d_t.inverse()
+            * crate::equations::eq06_drill_to_intermediate::drill_tcp_to_intermediate(l)
+    }
+
+    /// The true alpha of eq. (7), rad: `atan2(R_10, R_00)` of [`TrueCamera::t_t_i`] (its Z
+    /// axis is the drill axis up to the camera's small tilts).
+    pub fn alpha(&self, l: Millimetres) -> f64 {
+        let r = self.t_t_i(l).rotation_matrix();
+        r[1][0].atan2(r[0][0])
+    }
+
     /// The camera CS in the drill TCP frame, `T_D_C = T_D_T * T_T_C`.
     pub fn t_d_c(&self) -> Pose {
         self.t_d_t * Pose::along_z(Millimetres(-self.z0))

@@ -9,7 +9,6 @@
 
 use super::vision::{Budget, CalibrationMethod};
 use super::BudgetError;
-use crate::equations::eq06_drill_to_intermediate::drill_tcp_to_intermediate;
 use crate::measure::experiment::ExperimentConfig;
 use std::fmt::Write;
 
@@ -28,10 +27,8 @@ pub fn budget_toml(
     let cam = &cfg.camera;
     let l = cfg.board.mandril_offset.value();
     // x0, y0 and alpha of eq. (7): the board's intermediate frame in the true camera TCP.
-    let t_t_i = cam.t_d_t.inverse() * drill_tcp_to_intermediate(cfg.board.mandril_offset);
-    let r = t_t_i.rotation_matrix();
-    let alpha = r[1][0].atan2(r[0][0]);
-    let centre = t_t_i.translation_part();
+    let alpha = cam.alpha(cfg.board.mandril_offset);
+    let centre = cam.t_t_i(cfg.board.mandril_offset).translation_part();
     let pitch = cfg.board.pitch_x.value();
     let det = SIMULATED_DETECTOR_SD_PX;
     let robot = &cfg.robot;
