@@ -378,3 +378,22 @@ fn pose_reads_the_controllers_pos_act_as_t_b_d() {
             < 1e-9
     );
 }
+
+#[test]
+fn a_long_running_controller_keeps_only_the_open_connections() {
+    // 40 clients connect, read the pose and go: the controller holds none of them afterwards
+    // (each connection's thread drops its handle when the client closes).
+    let robot = sim_robot(1);
+    let controller = serve(&robot, ControllerFaults::none());
+    for _ in 0..40 {
+        let kuka = link(&controller);
+        kuka.pose().unwrap();
+    }
+    let t0 = Instant::now();
+    while controller.open_connections() > 0 && t0.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(controller.open_connections(), 0);
+    // And it still serves.
+    assert!(link(&controller).pose().is_ok());
+}

@@ -82,7 +82,9 @@ struct Shared {
     command_writes: AtomicUsize,
     moves: AtomicUsize,
     dropped: AtomicBool,
-    streams: Mutex<Vec<TcpStream>>,
+    /// A clone of each open connection (by number), to shut them down on stop; a connection's
+    /// thread removes its own when it ends, so a long-running server holds only open ones.
+    streams: Mutex<HashMap<u64, TcpStream>>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -133,7 +135,7 @@ impl SimController {
             command_writes: AtomicUsize::new(0),
             moves: AtomicUsize::new(0),
             dropped: AtomicBool::new(false),
-            streams: Mutex::new(Vec::new()),
+            streams: Mutex::new(HashMap::new()),
         });
         let accept = {
             let shared = shared.clone();
@@ -165,6 +167,11 @@ impl SimController {
         self.shared.command_writes.load(Ordering::SeqCst)
     }
 
+    /// Connections open now.
+    pub fn open_connections(&self) -> usize {
+        lock(&self.shared.streams).len()
+    }
+
     /// Requests received.
     pub fn requests(&self) -> usize {
         self.shared.requests.load(Ordering::SeqCst)
@@ -177,7 +184,7 @@ impl SimController {
 
     fn shut_down(&mut self) {
         self.shared.stop.store(true, Ordering::SeqCst);
-        for s in lock(&self.shared.streams).drain(..) {
+        for (_, s) in lock(&self.shared.streams).drain() {
             let _ = s.shutdown(Shutdown::Both);
         }
         for t in self.threads.drain(..) {
@@ -193,17 +200,24 @@ impl Drop for SimController {
 }
 
 fn accept_loop(listener: TcpListener, shared: Arc<Shared>) {
-    let mut connections = Vec::new();
+    let mut connections: Vec<JoinHandle<()>> = Vec::new();
+    let mut number = 0u64;
     while !shared.stop.load(Ordering::SeqCst) {
         match listener.accept() {
             Ok((stream, _)) => {
                 let _ = stream.set_nonblocking(false);
                 let _ = stream.set_nodelay(true);
+                number += 1;
                 if let Ok(clone) = stream.try_clone() {
-                    lock(&shared.streams).push(clone);
+                    lock(&shared.streams).insert(number, clone);
                 }
                 let shared = shared.clone();
-                connections.push(std::thread::spawn(move || serve(stream, shared)));
+                let id = number;
+                connections.retain(|c| !c.is_finished());
+                connections.push(std::thread::spawn(move || {
+                    serve(stream, &shared);
+                    lock(&shared.streams).remove(&id);
+                }));
             }
             Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
                 std::thread::sleep(Duration::from_millis(2));
@@ -217,7 +231,7 @@ fn accept_loop(listener: TcpListener, shared: Arc<Shared>) {
 }
 
 /// One client connection: requests in, replies out, until the client or the controller closes.
-fn serve(mut stream: TcpStream, shared: Arc<Shared>) {
+fn serve(mut stream: TcpStream, shared: &Shared) {
     while let Ok((id, body)) = wire::read_message(&mut stream) {
         if shared.stop.load(Ordering::SeqCst) {
             return;
@@ -241,8 +255,8 @@ fn serve(mut stream: TcpStream, shared: Arc<Shared>) {
             continue;
         }
         let (value, ok) = match &request.value {
-            None => read_global(&shared, &name),
-            Some(v) => write_global(&shared, &name, v),
+            None => read_global(shared, &name),
+            Some(v) => write_global(shared, &name, v),
         };
         if request.value.is_some()
             && name == shared.names.command
