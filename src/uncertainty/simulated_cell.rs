@@ -12,9 +12,11 @@ use super::BudgetError;
 use crate::measure::experiment::ExperimentConfig;
 use std::fmt::Write;
 
-/// The detector's centre repeatability on the simulator's frames, px (1 sigma per axis): the
-/// largest RMS centre error of the default method over the accuracy sweep's categories
-/// (README, "Accuracy against the simulator's truth").
+/// The detector's centre repeatability on the simulator's frames, px (1 sigma per axis): a
+/// round bound of the default method's centre RMS over the sweep's original categories (at
+/// most 0.0117 px: README, "Accuracy against the simulator's truth", asserted by
+/// `tests/detect_accuracy.rs`), which are the kind of frames the simulated experiment renders.
+/// Its effect on the hole error is below 0.5 um (0.02 px x 0.0216 mm/px).
 pub const SIMULATED_DETECTOR_SD_PX: f64 = 0.02;
 
 /// The budget file (TOML text) of the simulated cell of `cfg` for `calibration`, in
