@@ -23,6 +23,8 @@ enum Command {
     Calibrate(cli::calibrate::CalibrateArgs),
     /// Measure the reference hole in one image with a calibration (paper Section 2.2).
     Measure(cli::measure::MeasureArgs),
+    /// Render simulator frames with their exact truth: a hole, the board, a measurement.
+    Render(cli::render::RenderArgs),
     /// Correct nominal drilling positions from measured reference holes.
     Compensate(cli::compensate::CompensateArgs),
     /// The paper's experiment (Section 5, Table 1) end to end on the simulated cell.
@@ -68,6 +70,7 @@ fn run(command: Command) -> Result<ExitCode, cli::CliError> {
         Command::Detect(args) => cli::detect::run(args),
         Command::Calibrate(args) => cli::calibrate::run(args),
         Command::Measure(args) => cli::measure::run(args),
+        Command::Render(args) => cli::render::run(args),
         Command::Compensate(args) => cli::compensate::run(args),
         Command::Experiment(args) => cli::experiment::run_cli(args),
         Command::Table1(args) => cli::table1::run(args),

@@ -85,7 +85,7 @@ pub struct MeasureArgs {
 }
 
 /// A pose from six numbers: position in mm, rotation vector in rad.
-fn pose_of(what: &str, text: &str) -> Result<Pose, CliError> {
+pub fn pose_of(what: &str, text: &str) -> Result<Pose, CliError> {
     let v = super::numbers(what, text, 6)?;
     Ok(Pose::from_rotation_vector(
         [v[3], v[4], v[5]].map(Radians),

@@ -33,6 +33,7 @@ pub mod detect;
 pub mod experiment;
 pub mod live;
 pub mod measure;
+pub mod render;
 pub mod serve;
 pub mod simulate_camera;
 pub mod simulate_robot;

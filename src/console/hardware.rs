@@ -11,7 +11,7 @@ use super::cell::{CellFile, RobotSettings, SimImaging};
 use crate::calib::Board;
 use crate::camera::{Camera, CameraError, Frame};
 use crate::measure::experiment::{drilling_pose, ExperimentConfig};
-use crate::pose::{Pose, SpacePoint};
+use crate::pose::SpacePoint;
 use crate::robot::{
     LightSource, Robot, SimCamera, SimLight, SimRobot, SimRobotConfig, SimScene, TrueCamera,
 };
@@ -141,15 +141,7 @@ impl Camera for SimCellCamera {
 
 /// The true camera of the simulated cell (the experiment's, with the board's lever L).
 pub fn sim_true_camera(board: &Board) -> TrueCamera {
-    let mut cam = ExperimentConfig::default().camera;
-    let l_default = ExperimentConfig::default().board.mandril_offset.value();
-    // Keep the experiment's mounting errors, move the camera TCP to the board's lever.
-    cam.t_d_t = Pose::from_translation(SpacePoint::new(
-        0.0,
-        l_default - board.mandril_offset.value(),
-        0.0,
-    )) * cam.t_d_t;
-    cam
+    ExperimentConfig::true_camera_for(board)
 }
 
 /// The simulated cell: the experiment's true camera, robot error model and workpiece

@@ -137,6 +137,23 @@ impl Default for ExperimentConfig {
     }
 }
 
+impl ExperimentConfig {
+    /// The true camera of the simulated cell mounted for `board`: the default experiment's
+    /// camera with its mounting errors, its camera TCP moved along the drill TCP's Y axis to the
+    /// board's lever L (the default camera is mounted for L = 60 mm). The console's simulated
+    /// cell and `drillvision render` use it.
+    pub fn true_camera_for(board: &Board) -> TrueCamera {
+        let default = Self::default();
+        let mut cam = default.camera;
+        cam.t_d_t = Pose::from_translation(SpacePoint::new(
+            0.0,
+            default.board.mandril_offset.value() - board.mandril_offset.value(),
+            0.0,
+        )) * cam.t_d_t;
+        cam
+    }
+}
+
 /// What went wrong in the experiment.
 #[non_exhaustive]
 #[derive(Debug, thiserror::Error)]

@@ -34,7 +34,9 @@ pub use config::{ImagingConfig, NoiseConfig, TextureConfig};
 pub use features::{Blob, Burr, DisturbanceConfig, Disturbances, Dust, Fibre};
 pub use geometry::{HoleSpec, TrueEllipse};
 pub use presets::{reference_case, reference_case_spec, CaseSpec, Category};
-pub use render::{render_ellipses, render_reference_hole, HoleTruth, Rendering, Visibility};
+pub use render::{
+    render_ellipses, render_reference_hole, visibility, HoleTruth, Rendering, Visibility,
+};
 pub use scene::{render_scene, CameraModel, SceneSpec, WorkpieceHole};
 pub use surface::{
     occluder_half_plane, rim_visible_fraction, Chamfer, Occluder, Overlay, RingLight, SurfaceConfig,

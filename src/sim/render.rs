@@ -246,11 +246,12 @@ pub(crate) fn render_truths(
     })
 }
 
-/// Whether the ellipse lies fully inside, across the border of, or outside the image area.
+/// Whether the ellipse lies fully inside, across the border of, or outside the image area
+/// `[-0.5, W-0.5] x [-0.5, H-0.5]` of a `w` x `h` px frame.
 //= spec/sim.md#scene
 //# Holes whose ellipse does not reach into the image MUST be reported as outside the view
 //# and MUST NOT change any pixel.
-pub(crate) fn visibility(e: &TrueEllipse, w: usize, h: usize) -> Visibility {
+pub fn visibility(e: &TrueEllipse, w: usize, h: usize) -> Visibility {
     let (umin, umax, vmin, vmax) = (-0.5, w as f64 - 0.5, -0.5, h as f64 - 0.5);
     let (hu, hv) = e.half_extents();
     let c = e.centre;
