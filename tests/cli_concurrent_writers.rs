@@ -97,6 +97,44 @@ fn concurrent_calibrate_outputs_are_one_complete_file() {
     assert!(temporaries(fx.dir.path()).is_empty());
 }
 
+//= spec/sim.md#the-render-command
+//= type=test
+//# `render` MUST write the frame and the truth each atomically, and MUST NOT write anything
+//# when an argument is refused.
+#[test]
+fn concurrent_render_outputs_are_one_complete_file() {
+    let fx = Fixture::new();
+    let (png, truth) = (fx.path("frame.png"), fx.path("truth.json"));
+    let render = |w: usize, png: &Path, truth: &Path| {
+        exe()
+            .args(["render", "hole", "--size", "96x80", "--seed"])
+            .arg(w.to_string())
+            .arg("-o")
+            .arg(png)
+            .arg("--truth")
+            .arg(truth)
+            .output()
+            .unwrap()
+    };
+    // Each writer's own output, made alone first.
+    let versions: Vec<(Vec<u8>, Vec<u8>)> = (0..4)
+        .map(|w| {
+            let (p, t) = (
+                fx.path(&format!("alone-{w}.png")),
+                fx.path(&format!("alone-{w}.json")),
+            );
+            let o = render(w, &p, &t);
+            assert!(o.status.success(), "{}", stderr(&o));
+            (std::fs::read(&p).unwrap(), std::fs::read(&t).unwrap())
+        })
+        .collect();
+    race(4, 3, |w, _| render(w, &png, &truth));
+    let frames: Vec<Vec<u8>> = versions.iter().map(|v| v.0.clone()).collect();
+    let truths: Vec<Vec<u8>> = versions.iter().map(|v| v.1.clone()).collect();
+    assert_one_complete_version(&png, &frames);
+    assert_one_complete_version(&truth, &truths);
+}
+
 #[test]
 fn concurrent_compensate_and_detect_outputs_are_one_complete_file() {
     let fx = Fixture::new();

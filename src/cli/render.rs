@@ -76,7 +76,8 @@ pub struct Common {
 /// Arguments of `render hole`.
 #[derive(clap::Args, Debug)]
 pub struct HoleArgs {
-    /// The category of the case (kebab-case; `--category list` is refused with the list).
+    /// The category of the case: clean, burrs, dust, heavy-noise, under-exposed, over-exposed,
+    /// tilted, ring-light, chamfer, occluded, defocus, cfrp, pilot or sensor-5mp (16-bit).
     #[arg(long, default_value = "clean", value_parser = parse_category)]
     pub category: Category,
     /// Seed, size and outputs.
