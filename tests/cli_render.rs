@@ -573,10 +573,11 @@ fn the_readme_walk_through_states_what_the_commands_give() {
     let w = &m["hole_world_mm"];
     let sentence = format!(
         "On the shipped frames `detect` finds the clean hole at ({:.2}, {:.2}) px, the truth \
-         being ({:.3}, {:.3}) px; `calibrate` gives k_x = {:.6} and k_y = {:.6} mm/px, the true \
-         camera's being {} and {}; and `measure` gives a deviation of ({:+.4}, {:+.4}) mm from \
-         the camera TCP, the truth being ({:+.4}, {:+.4}) mm, and the hole at ({:.4}, {:.4}, \
-         {:.4}) mm in the world, where it is at (0, 0, 0).",
+         being ({:.3}, {:.3}) px (`hole-clean.json`); `calibrate` gives k_x = {:.6} and k_y = \
+         {:.6} mm/px, the true camera's being {} and {} (`board.json`); and `measure` gives a \
+         deviation of ({:+.4}, {:+.4}) mm from the camera TCP, the truth being ({:+.4}, {:+.4}) \
+         mm (`measurement.json`), and the hole at ({:.4}, {:.4}, {:.4}) mm in the world, where \
+         it is at (0, 0, 0).",
         got[0],
         got[1],
         truth[0],

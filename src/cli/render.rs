@@ -194,14 +194,12 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, CliError> {
         }
     };
     for (k, h) in truth["holes"].as_array().into_iter().flatten().enumerate() {
-        if h["visibility"] != json!(Visibility::Full) {
-            eprintln!(
-                "warning: hole {} is not wholly in the {}x{} px frame ({}); a larger --size shows it",
-                h["id"].as_u64().unwrap_or(k as u64),
-                frame.width(),
-                frame.height(),
-                h["visibility"].as_str().unwrap_or("?")
-            );
+        let id = h["id"].as_u64().unwrap_or(k as u64);
+        let (w, ht) = (frame.width(), frame.height());
+        if h["visibility"] == json!(Visibility::Partial) {
+            eprintln!("warning: hole {id} is cut by the border of the {w}x{ht} px frame");
+        } else if h["visibility"] == json!(Visibility::Outside) {
+            eprintln!("warning: hole {id} is outside the {w}x{ht} px frame (not drawn)");
         }
     }
     //= spec/sim.md#the-render-command
