@@ -792,4 +792,28 @@ fn real_surface_sweep_states_the_readme_table() {
             "the bore's semi-axes are within {dark:.3} px of the truth under dark chamfers and {bright:.3} px under bright ones"
         ),
     );
+    // The ring-light frames split by where the reflection starts (its gap to the rim, px).
+    let (mut far, mut near) = (Vec::new(), Vec::new());
+    for seed in 100..120 {
+        let spec = reference_case_spec(Category::RingLight, seed);
+        let r = spec.render().unwrap();
+        let t = r.holes[0].ellipse;
+        let ring = spec.disturbances.surface.ring_light.unwrap();
+        let gap = (ring.inner_scale - 1.0) * t.semi_minor.0;
+        let d = detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg).unwrap();
+        let err = Some(d.center.distance(t.centre).0);
+        if gap >= 3.0 {
+            far.push(err)
+        } else {
+            near.push(err)
+        }
+    }
+    let (f, n) = (stats(&far), stats(&near));
+    readme_common::assert_readme_states(
+        "the ring-light frames by the reflection's gap",
+        &format!(
+            "where the reflection starts 3 px or more from the rim ({} frames) the centre is within {:.3} px (RMS {:.4} px); nearer ({} frames), within {:.3} px (RMS {:.4} px)",
+            f.n, f.max, f.rms, n.n, n.max, n.rms
+        ),
+    );
 }

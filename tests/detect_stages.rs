@@ -684,3 +684,38 @@ fn every_method_reports_the_image_ellipse_centre() {
         );
     }
 }
+
+/// The two-step pass's test (spec/detector.md, "An edge beside a reflection") on the seeded
+/// frames, at the true ellipse: it fires on ring-light frames whose reflection starts within
+/// a few pixels of the rim, and on no frame of the paper's categories (which keep the
+/// half-level stage and its results).
+#[test]
+fn the_reflection_test_fires_beside_a_reflection_and_on_no_frame_of_the_paper_categories() {
+    use drillvision::detect::reflection;
+    use drillvision::sim::{reference_case, Category};
+    let at_truth = |cat: Category, seed: u64| {
+        let r = reference_case(cat, seed).expect("simulator case");
+        let t = r.holes[0].ellipse;
+        let e = Ellipse::new(
+            t.centre.u,
+            t.centre.v,
+            t.semi_major.0,
+            t.semi_minor.0,
+            t.angle.0,
+        )
+        .unwrap();
+        reflection::beside_the_edge(&r.image, &e, 1.0)
+    };
+    for cat in Category::ALL {
+        for seed in 100..102 {
+            assert!(!at_truth(cat, seed), "{cat:?} seed {seed}");
+        }
+    }
+    // Reflections 0.7, 1.7 and 2.6 px from the rim (seeds 104, 108, 101), partly clipped.
+    for seed in [101, 104, 108] {
+        assert!(
+            at_truth(Category::RingLight, seed),
+            "ring light seed {seed}"
+        );
+    }
+}

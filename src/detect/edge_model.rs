@@ -81,7 +81,7 @@ pub fn residual(p: &Profile, x0: f64, sigma: f64, kink: bool) -> Option<(f64, f6
 
 /// Gaussian elimination with partial pivoting on the leading `k x k` block; the solution
 /// overwrites nothing the caller keeps.
-fn solve(a: &mut [[f64; 4]; 4], b: &mut [f64; 4], k: usize) -> Option<[f64; 4]> {
+pub(crate) fn solve(a: &mut [[f64; 4]; 4], b: &mut [f64; 4], k: usize) -> Option<[f64; 4]> {
     for col in 0..k {
         let piv = (col..k).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
         if a[piv][col].abs() < 1e-12 {
@@ -274,9 +274,10 @@ mod tests {
 
     //= spec/detector.md#blurred-edges-on-a-sloping-background
     //= type=test
-    //# When the median edge width over 16 normals exceeds 1.8 px, the edge points MUST be located
-    //# by the least-squares fit of the blurred-step model with a linear background and a change of
-    //# slope at the edge, with one blur for the frame, and refitted by the robust fit.
+    //# When the median edge width over 16 normals exceeds 1.8 px and the two-step pass ("An edge
+    //# beside a reflection") does not apply, the edge points MUST be located by the least-squares
+    //# fit of the blurred-step model with a linear background and a change of slope at the edge,
+    //# with one blur for the frame, and refitted by the robust fit.
     #[test]
     fn the_model_locates_a_blurred_step_on_a_slope_where_the_half_level_does_not() {
         for (x0, sigma, beta) in [(0.31, 1.0, 0.0), (0.31, 3.0, 0.004), (-0.42, 4.0, -0.004)] {

@@ -28,6 +28,7 @@ pub mod edge_model;
 pub mod ellipse;
 pub mod geometric;
 pub mod hough;
+pub mod reflection;
 pub mod rings;
 pub mod saliency;
 pub mod select;
@@ -1363,9 +1364,10 @@ pub const MODEL_WIDTH_PX: f64 = 1.8;
 /// The blurred-step model pass (spec/detector.md, "Blurred edges on a sloping background"),
 /// when the edge is wider than [`MODEL_WIDTH_PX`]; `None` on a sharp edge.
 //= spec/detector.md#blurred-edges-on-a-sloping-background
-//# When the median edge width over 16 normals exceeds 1.8 px, the edge points MUST be located
-//# by the least-squares fit of the blurred-step model with a linear background and a change of
-//# slope at the edge, with one blur for the frame, and refitted by the robust fit.
+//# When the median edge width over 16 normals exceeds 1.8 px and the two-step pass ("An edge
+//# beside a reflection") does not apply, the edge points MUST be located by the least-squares
+//# fit of the blurred-step model with a linear background and a change of slope at the edge,
+//# with one blur for the frame, and refitted by the robust fit.
 fn model_pass(
     img: &GreyImage,
     e: &Ellipse,
@@ -1394,25 +1396,90 @@ fn model_pass(
             Some([p[0] + x0 * q[0], p[1] + x0 * q[1]])
         })
         .collect();
+    refit(&pts, e, n, cfg, "edge model").map(Some)
+}
+
+/// The two-step pass (spec/detector.md, "An edge beside a reflection"), when
+/// [`reflection::beside_the_edge`] finds a second step or saturation that varies around the
+/// rim beside the edge of `e`; `None` otherwise.
+//= spec/detector.md#an-edge-beside-a-reflection
+//# When, on at least 6 of 32 normals, the level 5-8 px outside the edge differs from the level
+//# 2-4 px outside by more than 15 % of the edge's step, or between 4 and 28 of the 32 normals
+//# hold a clipped sample outside the edge, and the blur of the two-step model estimated over 24
+//# normals is at most 1.8 px, the edge points MUST be located by the censored least-squares fit
+//# of two blurred steps, with one blur for the frame, the bore's edge being the inner step, and
+//# refitted by the robust fit, in two passes: on every second normal, then on every normal of
+//# the first pass's fit.
+fn reflection_pass(
+    img: &GreyImage,
+    e: &Ellipse,
+    cfg: &DetectorConfig,
+) -> Result<Option<Refined>, DetectError> {
+    let sign = subpixel::polarity(img, e, cfg.p.subpixel_search_px);
+    if !reflection::beside_the_edge(img, e, sign) {
+        return Ok(None);
+    }
+    // Profiles reach 8 px to either side (a reflection's inner edge within about 7 px of
+    // the rim), but never past half the minor axis.
+    let half = REFLECTION_HALF_PX.min(0.5 * e.b);
+    let profiles: Vec<edge_model::Profile> = edge_model::normals(e, 24)
+        .iter()
+        .filter_map(|&(p, q)| edge_model::sample(img, p, q, half, sign))
+        .collect();
+    // A wide edge (defocus) is the blurred-step model's (a second step beside the edge
+    // widens the edge's derivative, so the width is told by the two-step model's blur).
+    let Some(sigma) = reflection::estimate_sigma(&profiles).filter(|&s| s <= MODEL_WIDTH_PX) else {
+        return Ok(None);
+    };
+    // Coarse to fine, as the sub-pixel stage: every second normal from `e`, then every
+    // normal from that fit (the first places the second's normals on the bore's edge).
+    let mut from = *e;
+    let mut fit = None;
+    for spacing in [COARSE_SPACING, 1.0] {
+        let n =
+            ((from.perimeter() / (spacing * cfg.p.subpixel_spacing_px)).round() as usize).max(16);
+        let pts: Vec<[f64; 2]> = edge_model::normals(&from, n)
+            .into_iter()
+            .filter_map(|(p, q)| {
+                let prof = edge_model::sample(img, p, q, half, sign)?;
+                let x1 = reflection::locate(&prof, sigma, -2.5, 2.5)?.x1;
+                Some([p[0] + x1 * q[0], p[1] + x1 * q[1]])
+            })
+            .collect();
+        let f = refit(&pts, &from, n, cfg, "reflection")?;
+        from = f.ellipse;
+        fit = Some(f);
+    }
+    Ok(fit)
+}
+
+/// Half-length of the two-step pass's profiles (px).
+const REFLECTION_HALF_PX: f64 = 8.0;
+
+/// The robust fit of a model pass's edge points from `e` (2 IRLS rounds), with the visible
+/// fraction over its `n` normals.
+fn refit(
+    pts: &[[f64; 2]],
+    e: &Ellipse,
+    n: usize,
+    cfg: &DetectorConfig,
+    stage: &'static str,
+) -> Result<Refined, DetectError> {
     let opts = geometric::RobustOptions {
         tukey_c: cfg.p.tukey_c,
         rounds: 2,
         ..Default::default()
     };
-    let fit = geometric::fit_ellipse_robust(&pts, Some(*e), &opts).map_err(|source| {
-        DetectError::Fit {
-            stage: "edge model",
-            source,
-        }
-    })?;
+    let fit = geometric::fit_ellipse_robust(pts, Some(*e), &opts)
+        .map_err(|source| DetectError::Fit { stage, source })?;
     let inliers = fit.inliers.iter().filter(|&&i| i).count();
-    Ok(Some(Refined {
+    Ok(Refined {
         ellipse: fit.ellipse,
         rms: fit.rms_px,
         inlier_fraction: fit.inlier_fraction,
         visible: (inliers as f64 / n as f64).min(1.0),
         cov: fit.center_cov_px2,
-    }))
+    })
 }
 
 /// The outcome of the sub-pixel stage.
@@ -1624,8 +1691,13 @@ fn detect_impl(
                 }
                 None => {}
             }
-            // Defocus: a wide edge is located by the blurred-step model instead.
-            if let Some(m) = model_pass(img, &e, cfg)? {
+            // Defocus: a wide edge is located by the blurred-step model instead; a sharp one
+            // beside a reflection or varying saturation by the two-step model.
+            let model = match reflection_pass(img, &e, cfg)? {
+                Some(m) => Some(m),
+                None => model_pass(img, &e, cfg)?,
+            };
+            if let Some(m) = model {
                 fit = Refined {
                     visible: fit.visible.min(m.visible),
                     ..m
