@@ -149,9 +149,9 @@ const CDF_STEPS: usize = (2.0 * CDF_RANGE * CDF_PER_UNIT) as usize;
 /// How many times the censored fit may revise its set of clipped samples.
 const CENSORED_ROUNDS: usize = 4;
 
-/// Golden-section minimum of `f` over `[lo, hi]` to 1e-4.
+/// Golden-section minimum of `f` over `[lo, hi]` to 1e-3 px.
 fn golden(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
-    golden_to(lo, hi, 1e-4, f)
+    golden_to(lo, hi, 1e-3, f)
 }
 
 /// Golden-section minimum of `f` over `[lo, hi]` to `tol`.
