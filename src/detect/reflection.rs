@@ -288,7 +288,7 @@ pub fn estimate_sigma(profiles: &[Profile]) -> Option<f64> {
             res(s).is_finite().then_some(s)
         })
         .collect();
-    if best.len() * 2 < profiles.len() {
+    if best.is_empty() || best.len() * 2 < profiles.len() {
         return None;
     }
     let mid = best.len() / 2;
@@ -497,6 +497,18 @@ mod tests {
             .wrapping_mul(6_364_136_223_846_793_005)
             .wrapping_add(1_442_695_040_888_963_407);
         ((*state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt()
+    }
+
+    #[test]
+    fn no_profile_gives_no_blur() {
+        assert_eq!(estimate_sigma(&[]), None);
+        // A profile of a flat surface has no edge to locate.
+        let flat = Profile {
+            x: (-16..=16).map(|j| j as f64 * STEP).collect(),
+            y: vec![100.0; 33],
+            w: vec![1.0; 33],
+        };
+        assert_eq!(locate(&flat, 1.0, -2.5, 2.5), None);
     }
 
     #[test]
