@@ -5,7 +5,7 @@
 # equivalent mutant. Long (hours on 2 cores for every mutant); not part of CI.
 #
 #   scripts/mutants.sh                      # every part, every mutant
-#   scripts/mutants.sh core                 # one part: core | engine | calib | e2e
+#   scripts/mutants.sh core                 # one part: core | engine | calib | e2e | reflection
 #   SHARD=0/6 scripts/mutants.sh engine     # a systematic sample: every 6th mutant
 #
 # Run it in a scratch worktree (`git worktree add ../mut HEAD`): it mutates the files in place
@@ -16,6 +16,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v cargo-mutants >/dev/null || cargo install cargo-mutants --locked
 part=${1:-all}
+mkdir -p target/mutants
 shard=()
 [ -n "${SHARD:-}" ] && shard=(--shard "$SHARD" --sharding round-robin)
 # Options on the command line only (--no-config): Display and Debug text is not a result.
@@ -49,6 +50,13 @@ if [ "$part" = all ] || [ "$part" = e2e ]; then
     cargo mutants "${common[@]}" -p drillvision-core -f eq03_weak_perspective.rs -f eq08_hand_eye.rs \
         --test-package drillvision --cargo-test-arg=--test=calib_cli \
         --cargo-test-arg=--test=measure_cell --output target/mutants/e2e
+fi
+if [ "$part" = all ] || [ "$part" = reflection ]; then
+    # The detector's two-step edge beside a reflection (issue 14), judged by its unit tests
+    # and the stage tests (tests/detect_stages.rs: where the pass's test fires).
+    cargo mutants "${common[@]}" -p drillvision -f src/detect/reflection.rs \
+        --cargo-test-arg=--lib --cargo-test-arg=--test=detect_stages \
+        --output target/mutants/reflection
 fi
 for d in target/mutants/*/mutants.out; do
     [ -d "$d" ] || continue
