@@ -404,7 +404,7 @@ fn detected_centre(image: &Path) -> [f64; 2] {
 
 /// `detect` finds the truth centre of every shipped hole sample within the sweep's bounds for
 /// its category (README, "Accuracy against the simulator's truth" and "Accuracy on
-/// real-surface frames": max 0.016 px clean, 0.010 px chamfered, 0.080 px ring light, on the
+/// real-surface frames": max 0.016 px clean, 0.007 px chamfered, 0.080 px ring light, on the
 /// 1296x966 frames of the same cases; this ring-light sample's reflection starts at 1.12 bore radii, far from the
 /// rim, where the README's bound is 0.016 px).
 #[test]

@@ -704,7 +704,7 @@ fn the_reflection_test_fires_beside_a_reflection_and_on_no_frame_of_the_paper_ca
             t.angle.0,
         )
         .unwrap();
-        reflection::beside_the_edge(&r.image, &e, 1.0)
+        reflection::beside_the_edge(&r.image, &e, 1.0, false)
     };
     for cat in Category::ALL {
         for seed in 100..102 {

@@ -1405,18 +1405,19 @@ fn model_pass(
 //= spec/detector.md#an-edge-beside-a-reflection
 //# When, on at least 6 of 32 normals, the level 5-8 px outside the edge differs from the level
 //# 2-4 px outside by more than 15 % of the edge's step, or between 4 and 28 of the 32 normals
-//# hold a clipped sample outside the edge, and the blur of the two-step model estimated over 24
-//# normals is at most 1.8 px, the edge points MUST be located by the censored least-squares fit
-//# of two blurred steps, with one blur for the frame, the bore's edge being the inner step, and
-//# refitted by the robust fit, in two passes: on every second normal, then on every normal of
-//# the first pass's fit.
+//# hold a clipped sample outside the edge (at least 4 when a concentric edge was found outside
+//# the bore), and the blur of the two-step model estimated over 24 normals is at most 1.8 px,
+//# the edge points MUST be located by the censored least-squares fit of two blurred steps, with
+//# one blur for the frame, the bore's edge being the inner step, and refitted by the robust
+//# fit, in two passes: on every second normal, then on every normal of the first pass's fit.
 fn reflection_pass(
     img: &GreyImage,
     e: &Ellipse,
     cfg: &DetectorConfig,
+    ring: bool,
 ) -> Result<Option<Refined>, DetectError> {
     let sign = subpixel::polarity(img, e, cfg.p.subpixel_search_px);
-    if !reflection::beside_the_edge(img, e, sign) {
+    if !reflection::beside_the_edge(img, e, sign, ring) {
         return Ok(None);
     }
     // Profiles reach 8 px to either side (a reflection's inner edge within about 7 px of
@@ -1693,7 +1694,7 @@ fn detect_impl(
             }
             // Defocus: a wide edge is located by the blurred-step model instead; a sharp one
             // beside a reflection or varying saturation by the two-step model.
-            let model = match reflection_pass(img, &e, cfg)? {
+            let model = match reflection_pass(img, &e, cfg, outer.is_some())? {
                 Some(m) => Some(m),
                 None => model_pass(img, &e, cfg)?,
             };

@@ -303,8 +303,10 @@ const TEST_NORMALS: usize = 32;
 /// 5-8 px outside differs from the level 2-4 px outside by more than 15 % of the edge's
 /// step (a second step beside the edge), or between 4 and 28 of them hold a clipped sample
 /// outside the edge (saturation that varies around the rim, and so would move the centre;
-/// clipping all around biases only the radius). `sign` is the profiles' polarity.
-pub fn beside_the_edge(img: &GreyImage, e: &Ellipse, sign: f64) -> bool {
+/// clipping all around biases only the radius), or, when `ring` (a concentric edge was found
+/// outside the bore: a chamfer), at least 4 do (its saturated band then biases the bore's
+/// reported semi-axes). `sign` is the profiles' polarity.
+pub fn beside_the_edge(img: &GreyImage, e: &Ellipse, sign: f64, ring: bool) -> bool {
     let (mut second, mut clipped) = (0, 0);
     for (p, q) in normals(e, TEST_NORMALS) {
         let Some(pr) = sample(img, p, q, 8.0, sign) else {
@@ -326,7 +328,7 @@ pub fn beside_the_edge(img: &GreyImage, e: &Ellipse, sign: f64) -> bool {
             clipped += 1;
         }
     }
-    second >= 6 || (4..=28).contains(&clipped)
+    second >= 6 || (4..=28).contains(&clipped) || (ring && clipped >= 4)
 }
 
 #[cfg(test)]
@@ -392,11 +394,11 @@ mod tests {
     //= type=test
     //# When, on at least 6 of 32 normals, the level 5-8 px outside the edge differs from the level
     //# 2-4 px outside by more than 15 % of the edge's step, or between 4 and 28 of the 32 normals
-    //# hold a clipped sample outside the edge, and the blur of the two-step model estimated over 24
-    //# normals is at most 1.8 px, the edge points MUST be located by the censored least-squares fit
-    //# of two blurred steps, with one blur for the frame, the bore's edge being the inner step, and
-    //# refitted by the robust fit, in two passes: on every second normal, then on every normal of
-    //# the first pass's fit.
+    //# hold a clipped sample outside the edge (at least 4 when a concentric edge was found outside
+    //# the bore), and the blur of the two-step model estimated over 24 normals is at most 1.8 px,
+    //# the edge points MUST be located by the censored least-squares fit of two blurred steps, with
+    //# one blur for the frame, the bore's edge being the inner step, and refitted by the robust
+    //# fit, in two passes: on every second normal, then on every normal of the first pass's fit.
     #[test]
     fn the_bore_edge_is_found_beside_a_reflection_where_the_half_level_is_moved() {
         // Reflections 2.5-6 px outside the rim, bright and clipped or not, at 1 and 1.3 px of
