@@ -435,6 +435,8 @@ fn heavy_dust_and_burrs_break_least_squares_not_the_saliency_snake() {
 struct RealStats {
     errs: Vec<Option<f64>>,
     messages: Vec<String>,
+    /// Mean detection time per frame (ms).
+    ms: f64,
 }
 
 fn sweep_real(cat: Category, seeds: std::ops::Range<u64>) -> RealStats {
@@ -442,11 +444,15 @@ fn sweep_real(cat: Category, seeds: std::ops::Range<u64>) -> RealStats {
     let mut out = RealStats {
         errs: Vec::new(),
         messages: Vec::new(),
+        ms: 0.0,
     };
     for s in seeds {
         let r = reference_case(cat, s).expect("simulator case");
         let truth = r.holes[0].ellipse.centre;
-        match detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg) {
+        let t0 = std::time::Instant::now();
+        let d = detect::detect(&r.image, Method::SaliencySnakeSubpixel, &cfg);
+        out.ms += t0.elapsed().as_secs_f64() * 1e3;
+        match d {
             Ok(d) => out.errs.push(Some(d.center.distance(truth).0)),
             Err(e) => {
                 out.errs.push(None);
@@ -454,6 +460,7 @@ fn sweep_real(cat: Category, seeds: std::ops::Range<u64>) -> RealStats {
             }
         }
     }
+    out.ms /= out.errs.len().max(1) as f64;
     out
 }
 
@@ -464,8 +471,8 @@ fn diagnose_real_surfaces() {
         let r = sweep_real(cat, 100..120);
         let s = stats(&r.errs);
         eprintln!(
-            "{cat:?}: n={} failed={} rms={:.4} max={:.4}",
-            s.n, s.failed, s.rms, s.max
+            "{cat:?}: n={} failed={} rms={:.4} max={:.4} ({:.0} ms per frame)",
+            s.n, s.failed, s.rms, s.max, r.ms
         );
         for m in &r.messages {
             eprintln!("    {m}");

@@ -16,10 +16,18 @@
 //! gives; `x0` is the minimiser of the residual (golden-section search), `sigma` one value per
 //! frame (a grid over a sample of normals). The half-level crossing of the same profile is
 //! off by `sigma^2 beta / alpha` (the kink term), which this location does not have.
+//!
+//! The edge points are located by [`locate_curved`], whose model adds `T sigma^2 chi(t)`,
+//! `chi(t) = ((t^2 + 1) Phi(t) + t phi(t)) / 2` (the integral of `psi`): a curvature of the
+//! surface's reflectance beyond the edge (its texture's long waves). With it the profile can
+//! reach past the blur on both sides (the pass takes `+-(4 sigma + 1.5)` px), where the
+//! slopes are measured free of the step; the kink alone is hard to tell from a shift of the
+//! edge on a short profile (noisy) and biased by the surface's curvature on a long one.
 
 use super::ellipse::Ellipse;
 use crate::image::GreyImage;
 use crate::uncertainty::special::normal_cdf;
+use nalgebra::{Matrix5, Vector5};
 
 /// Sample step along a normal (px).
 const STEP: f64 = 0.5;
@@ -110,8 +118,19 @@ fn solve(a: &mut [[f64; 4]; 4], b: &mut [f64; 4], k: usize) -> Option<[f64; 4]> 
 /// 1e-4 px), with its residual; `None` when the step does not rise or the minimum is at an
 /// end of the interval.
 pub fn locate(p: &Profile, sigma: f64, lo: f64, hi: f64, kink: bool) -> Option<(f64, f64)> {
+    let x0 = golden(
+        |x| residual(p, x, sigma, kink).map_or(f64::INFINITY, |r| r.0),
+        lo,
+        hi,
+    );
+    let (res, height) = residual(p, x0, sigma, kink)?;
+    let margin = 0.05 * (hi - lo);
+    (height > 0.0 && x0 > lo + margin && x0 < hi - margin).then_some((x0, res))
+}
+
+/// The minimiser of `f` within `[lo, hi]` by golden section, to 1e-4 px.
+fn golden(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
     let g = 0.618_033_988_749_894_9;
-    let f = |x: f64| residual(p, x, sigma, kink).map_or(f64::INFINITY, |r| r.0);
     let (mut a, mut b) = (lo, hi);
     let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
     let (mut fc, mut fd) = (f(c), f(d));
@@ -130,8 +149,62 @@ pub fn locate(p: &Profile, sigma: f64, lo: f64, hi: f64, kink: bool) -> Option<(
             fd = f(d);
         }
     }
-    let x0 = 0.5 * (a + b);
-    let (res, height) = residual(p, x0, sigma, kink)?;
+    0.5 * (a + b)
+}
+
+/// `chi(t) = ((t^2 + 1) Phi(t) + t phi(t)) / 2`, the integral of `psi`: `sigma^2 chi(t)` is the
+/// blurred image of `(x - x0)^2 / 2` beyond the edge (0 inside).
+fn chi(t: f64) -> f64 {
+    0.5 * ((t * t + 1.0) * normal_cdf(t) + t * phi(t))
+}
+
+/// The five terms of the model with a curved outside background at `x`.
+fn curved_terms(x: f64, x0: f64, sigma: f64) -> Vector5<f64> {
+    let t = (x - x0) / sigma;
+    let cdf = normal_cdf(t);
+    Vector5::new(
+        1.0,
+        x - x0,
+        cdf,
+        sigma * (t * cdf + phi(t)),
+        sigma * sigma * chi(t),
+    )
+}
+
+/// The weighted least-squares residual at `(x0, sigma)` of the model whose outside
+/// background is quadratic: `P + Q (x - x0) + R Phi(t) + S sigma psi(t) + T sigma^2 chi(t)`
+/// (a linear background inside, a change of slope and a curvature beyond the edge), and the
+/// step's height `R`.
+pub fn residual_curved(p: &Profile, x0: f64, sigma: f64) -> Option<(f64, f64)> {
+    let mut a = Matrix5::<f64>::zeros();
+    let mut b = Vector5::<f64>::zeros();
+    let (mut n, mut yy) = (0.0, 0.0);
+    for ((&x, &y), &w) in p.x.iter().zip(&p.y).zip(&p.w) {
+        if w == 0.0 {
+            continue;
+        }
+        let f = curved_terms(x, x0, sigma);
+        a += w * f * f.transpose();
+        b += w * y * f;
+        n += w;
+        yy += w * y * y;
+    }
+    if n < 8.0 {
+        return None;
+    }
+    let c = a.lu().solve(&b)?;
+    // At the least-squares solution the residual is sum w y^2 - c . b.
+    Some(((yy - c.dot(&b)).max(0.0), c[2]))
+}
+
+/// [`locate`] with the curved outside background of [`residual_curved`].
+pub fn locate_curved(p: &Profile, sigma: f64, lo: f64, hi: f64) -> Option<(f64, f64)> {
+    let x0 = golden(
+        |x| residual_curved(p, x, sigma).map_or(f64::INFINITY, |r| r.0),
+        lo,
+        hi,
+    );
+    let (res, height) = residual_curved(p, x0, sigma)?;
     let margin = 0.05 * (hi - lo);
     (height > 0.0 && x0 > lo + margin && x0 < hi - margin).then_some((x0, res))
 }
@@ -246,24 +319,24 @@ pub fn estimate_sigma(profiles: &[Profile]) -> Option<f64> {
 mod tests {
     use super::*;
 
-    /// A profile rendered by numerical integration of the blurred product of a linear
-    /// illumination and a step (independent of the model's closed form).
-    fn rendered(x0: f64, sigma: f64, a: f64, c: f64, alpha: f64, beta: f64) -> Profile {
-        let x: Vec<f64> = (-24..=24).map(|j| j as f64 * STEP).collect();
+    /// The profile over +-`half` px (steps of `STEP`) of the scene `scene(y)` (illumination
+    /// times reflectance along the normal) under a Gaussian blur of `sigma`, by numerical
+    /// integration (independent of the model's closed form).
+    fn blurred(scene: impl Fn(f64) -> f64, sigma: f64, half: f64) -> Profile {
+        let m = (half / STEP).round() as i32;
+        let x: Vec<f64> = (-m..=m).map(|j| j as f64 * STEP).collect();
         let y = x
             .iter()
             .map(|&xx| {
-                // Integral over y of (alpha + beta y)(a + c H(y - x0)) G(xx - y) dy.
                 let n = 4000;
                 let (lo, hi) = (xx - 8.0 * sigma, xx + 8.0 * sigma);
                 let h = (hi - lo) / n as f64;
                 (0..n)
                     .map(|i| {
                         let yv = lo + (i as f64 + 0.5) * h;
-                        let refl = if yv > x0 { a + c } else { a };
                         let g = (-(xx - yv).powi(2) / (2.0 * sigma * sigma)).exp()
                             / (sigma * (2.0 * std::f64::consts::PI).sqrt());
-                        (alpha + beta * yv) * refl * g * h
+                        scene(yv) * g * h
                     })
                     .sum()
             })
@@ -272,11 +345,19 @@ mod tests {
         Profile { x, y, w }
     }
 
+    /// A profile over +-12 px of the blurred product of a linear illumination
+    /// `alpha + beta y` and a step in reflectance from `a` to `a + c` at `x0`.
+    fn rendered(x0: f64, sigma: f64, a: f64, c: f64, alpha: f64, beta: f64) -> Profile {
+        let step = move |y: f64| (alpha + beta * y) * if y > x0 { a + c } else { a };
+        blurred(step, sigma, 12.0)
+    }
+
     //= spec/detector.md#blurred-edges-on-a-sloping-background
     //= type=test
     //# When the median edge width over 16 normals exceeds 1.8 px, the edge points MUST be located
-    //# by the least-squares fit of the blurred-step model with a linear background and a change of
-    //# slope at the edge, with one blur for the frame, and refitted by the robust fit.
+    //# by the least-squares fit of the blurred-step model with a linear background, a change of slope
+    //# and a curvature beyond the edge over `+-(4 sigma + 1.5 px)`, with one blur for the frame, and
+    //# refitted by the robust fit.
     #[test]
     fn the_model_locates_a_blurred_step_on_a_slope_where_the_half_level_does_not() {
         for (x0, sigma, beta) in [(0.31, 1.0, 0.0), (0.31, 3.0, 0.004), (-0.42, 4.0, -0.004)] {
@@ -294,5 +375,40 @@ mod tests {
         let k = p.y.iter().position(|&v| v > mid).unwrap();
         let xc = p.x[k - 1] + STEP * (mid - p.y[k - 1]) / (p.y[k] - p.y[k - 1]);
         assert!(xc.abs() > 0.03, "{xc}");
+    }
+
+    /// A surface whose reflectance beyond the edge slopes and curves (the milling texture's
+    /// long waves, the weave) under a sloping light: the model with the curvature term,
+    /// over +-(4 sigma + 1.5 px), finds the step; the model without it does not.
+    //= spec/detector.md#blurred-edges-on-a-sloping-background
+    //= type=test
+    //# When the median edge width over 16 normals exceeds 1.8 px, the edge points MUST be located
+    //# by the least-squares fit of the blurred-step model with a linear background, a change of slope
+    //# and a curvature beyond the edge over `+-(4 sigma + 1.5 px)`, with one blur for the frame, and
+    //# refitted by the robust fit.
+    #[test]
+    fn a_curving_surface_beyond_the_edge_is_modelled() {
+        for (x0, sigma, m, q) in [(0.23, 2.5, 0.004, 3e-4), (-0.37, 4.0, -0.003, -2e-4)] {
+            let scene = move |y: f64| {
+                let u = y - x0;
+                let refl = if u > 0.0 {
+                    200.0 * (1.0 + m * u + q * u * u)
+                } else {
+                    20.0
+                };
+                (1.0 + 6e-4 * y) * refl
+            };
+            let p = blurred(scene, sigma, 4.0 * sigma + 1.5);
+            let (x, _) = locate_curved(&p, sigma, -2.0, 2.0).unwrap();
+            let (xk, _) = locate(&p, sigma, -2.0, 2.0, true).unwrap();
+            let near = blurred(scene, sigma, 2.0 * sigma + 1.5);
+            let (xn, _) = locate(&near, sigma, -2.0, 2.0, true).unwrap();
+            assert!((x - x0).abs() < 2e-3, "{sigma}: {x} vs {x0}");
+            assert!(
+                (xn - x0).abs() > 0.01,
+                "{sigma}: short profile {xn} vs {x0}"
+            );
+            assert!((xk - x0).abs() > 0.03, "{sigma}: long profile {xk} vs {x0}");
+        }
     }
 }

@@ -1364,8 +1364,9 @@ pub const MODEL_WIDTH_PX: f64 = 1.8;
 /// when the edge is wider than [`MODEL_WIDTH_PX`]; `None` on a sharp edge.
 //= spec/detector.md#blurred-edges-on-a-sloping-background
 //# When the median edge width over 16 normals exceeds 1.8 px, the edge points MUST be located
-//# by the least-squares fit of the blurred-step model with a linear background and a change of
-//# slope at the edge, with one blur for the frame, and refitted by the robust fit.
+//# by the least-squares fit of the blurred-step model with a linear background, a change of slope
+//# and a curvature beyond the edge over `+-(4 sigma + 1.5 px)`, with one blur for the frame, and
+//# refitted by the robust fit.
 fn model_pass(
     img: &GreyImage,
     e: &Ellipse,
@@ -1384,13 +1385,15 @@ fn model_pass(
     let Some(sigma) = edge_model::estimate_sigma(&profiles) else {
         return Ok(None);
     };
-    let half = (2.0 * sigma + 1.5).max(4.5);
+    // Beyond the blur's reach (4 sigma) on both sides of the search range, so that each
+    // side's background is measured where the step no longer contributes.
+    let half = (4.0 * sigma + 1.5).max(4.5);
     let n = ((e.perimeter() / cfg.p.subpixel_spacing_px).round() as usize).max(16);
     let pts: Vec<[f64; 2]> = edge_model::normals(e, n)
         .into_iter()
         .filter_map(|(p, q)| {
             let prof = edge_model::sample(img, p, q, half, sign)?;
-            let (x0, _) = edge_model::locate(&prof, sigma, -2.0, 2.0, true)?;
+            let (x0, _) = edge_model::locate_curved(&prof, sigma, -2.0, 2.0)?;
             Some([p[0] + x0 * q[0], p[1] + x0 * q[1]])
         })
         .collect();
