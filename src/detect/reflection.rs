@@ -237,6 +237,9 @@ fn best_fit(
     };
     let mut r1 = single.c[1];
     if let Some((mut x1, mut x2, _)) = best2 {
+        // Golden sections along one offset at a time, from the grid's node. (When the steps
+        // are nearer than the blur the residual's minimum is a narrow, noise-driven valley; a
+        // full minimisation over both offsets follows it further and is worse there.)
         for _ in 0..ALTERNATIONS {
             let (x1_was, x2_was) = (x1, x2);
             x1 = golden((x1 - H1).max(lo), (x1 + H1).min(hi).min(x2 - gap), |t| {
@@ -347,22 +350,27 @@ mod tests {
         let y: Vec<f64> = x
             .iter()
             .map(|&xx| {
-                let n = 4000;
+                // The blur's integral over each piece of constant reflectance, by the midpoint
+                // rule (split at the steps, so that no step falls inside an interval).
                 let (lo, hi) = (xx - 8.0 * sigma, xx + 8.0 * sigma);
-                let h = (hi - lo) / n as f64;
-                let v: f64 = (0..n)
-                    .map(|i| {
-                        let yv = lo + (i as f64 + 0.5) * h;
-                        let refl = if yv < x1 {
-                            bore
-                        } else if yv < x2 {
-                            surface
-                        } else {
-                            ring
-                        };
-                        let g = (-(xx - yv).powi(2) / (2.0 * sigma * sigma)).exp()
-                            / (sigma * (2.0 * std::f64::consts::PI).sqrt());
-                        refl * g * h
+                let pieces = [
+                    (lo, x1.clamp(lo, hi), bore),
+                    (x1.clamp(lo, hi), x2.max(x1).clamp(lo, hi), surface),
+                    (x2.max(x1).clamp(lo, hi), hi, ring),
+                ];
+                let v: f64 = pieces
+                    .iter()
+                    .map(|&(a, b, refl)| {
+                        let n = 2000;
+                        let h = (b - a) / n as f64;
+                        (0..n)
+                            .map(|i| {
+                                let yv = a + (i as f64 + 0.5) * h;
+                                let g = (-(xx - yv).powi(2) / (2.0 * sigma * sigma)).exp()
+                                    / (sigma * (2.0 * std::f64::consts::PI).sqrt());
+                                refl * g * h
+                            })
+                            .sum::<f64>()
                     })
                     .sum();
                 v.min(full)
@@ -422,7 +430,7 @@ mod tests {
             }
         }
         // The frame's blur from such profiles, to 0.05 px.
-        for sigma in [1.0, 1.6] {
+        for sigma in [1.0, 1.6, 2.6] {
             let profiles: Vec<Profile> = [(0.0, 3.0), (0.3, 4.0), (-0.2, 5.5)]
                 .iter()
                 .map(|&(x1, x2)| rendered(x1, x2, sigma, [20.0, 140.0, 300.0], 255.0))
@@ -499,6 +507,62 @@ mod tests {
             .wrapping_mul(6_364_136_223_846_793_005)
             .wrapping_add(1_442_695_040_888_963_407);
         ((*state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt()
+    }
+
+    /// A grey bore (level 100) on a surface of 200, with a ring from 4 px outside the edge
+    /// `ring_step` brighter, drawn by area; with `clip_quarter`, the ring at full scale over a
+    /// quarter of the rim.
+    fn ringed_disc(ring_step: f64, clip_quarter: bool) -> (GreyImage, Ellipse) {
+        let (w, h) = (200usize, 200usize);
+        let e = Ellipse {
+            cu: 100.3,
+            cv: 99.6,
+            a: 60.0,
+            b: 60.0,
+            angle: 0.0,
+        };
+        let mut data = vec![0u16; w * h];
+        for v in 0..h {
+            for u in 0..w {
+                let mut acc = 0.0;
+                for sv in 0..4 {
+                    for su in 0..4 {
+                        let x = u as f64 - 0.375 + su as f64 * 0.25 - e.cu;
+                        let y = v as f64 - 0.375 + sv as f64 * 0.25 - e.cv;
+                        let r = x.hypot(y);
+                        acc += if r < 60.0 {
+                            100.0
+                        } else if !(64.0..=80.0).contains(&r) {
+                            200.0
+                        } else {
+                            200.0 + ring_step
+                        };
+                    }
+                }
+                let (x, y) = (u as f64 - e.cu, v as f64 - e.cv);
+                let r = x.hypot(y);
+                let clipped = clip_quarter && (61.0..80.0).contains(&r) && x > 0.0 && y.abs() < x;
+                data[v * w + u] = if clipped {
+                    255
+                } else {
+                    (acc / 16.0).round() as u16
+                };
+            }
+        }
+        let img = GreyImage::new(w, h, crate::image::BitDepth::Eight, data).unwrap();
+        (img, e)
+    }
+
+    #[test]
+    fn the_test_fires_on_a_second_step_of_a_quarter_of_the_edge_and_not_of_a_tenth() {
+        // A second step of a quarter of the edge's fires, of a tenth does not.
+        let (img, e) = ringed_disc(25.0, false);
+        assert!(beside_the_edge(&img, &e, 1.0, false));
+        let (img, e) = ringed_disc(10.0, false);
+        assert!(!beside_the_edge(&img, &e, 1.0, false));
+        // The ring at full scale over a quarter of the rim (partial clipping) fires.
+        let (img, e) = ringed_disc(10.0, true);
+        assert!(beside_the_edge(&img, &e, 1.0, false));
     }
 
     #[test]
