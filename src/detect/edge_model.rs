@@ -130,11 +130,17 @@ pub fn locate(p: &Profile, sigma: f64, lo: f64, hi: f64, kink: bool) -> Option<(
 
 /// The minimiser of `f` within `[lo, hi]` by golden section, to 1e-4 px.
 fn golden(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    golden_to(f, lo, hi, 1e-4)
+}
+
+/// The minimiser of `f` within `[lo, hi]` by golden section, to `tol` (also the two-step
+/// model's searches, `super::reflection`).
+pub(crate) fn golden_to(f: impl Fn(f64) -> f64, lo: f64, hi: f64, tol: f64) -> f64 {
     let g = 0.618_033_988_749_894_9;
     let (mut a, mut b) = (lo, hi);
     let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
     let (mut fc, mut fd) = (f(c), f(d));
-    while b - a > 1e-4 {
+    while b - a > tol {
         if fc < fd {
             b = d;
             d = c;

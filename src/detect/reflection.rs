@@ -22,7 +22,7 @@
 //! [`F_SECOND_STEP`]), so an edge with a flat surface beside it is located as a single
 //! blurred step. The bore's edge is `x1`.
 
-use super::edge_model::{normals, sample, solve, Profile};
+use super::edge_model::{golden_to, normals, sample, solve, Profile};
 use super::ellipse::Ellipse;
 use crate::image::GreyImage;
 use crate::uncertainty::special::normal_cdf;
@@ -151,30 +151,7 @@ const CENSORED_ROUNDS: usize = 4;
 
 /// Golden-section minimum of `f` over `[lo, hi]` to 1e-3 px.
 fn golden(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
-    golden_to(lo, hi, 1e-3, f)
-}
-
-/// Golden-section minimum of `f` over `[lo, hi]` to `tol`.
-fn golden_to(mut lo: f64, mut hi: f64, tol: f64, f: impl Fn(f64) -> f64) -> f64 {
-    let g = 0.618_033_988_749_894_9;
-    let (mut c, mut d) = (hi - g * (hi - lo), lo + g * (hi - lo));
-    let (mut fc, mut fd) = (f(c), f(d));
-    while hi - lo > tol {
-        if fc < fd {
-            hi = d;
-            d = c;
-            fd = fc;
-            c = hi - g * (hi - lo);
-            fc = f(c);
-        } else {
-            lo = c;
-            c = d;
-            fc = fd;
-            d = lo + g * (hi - lo);
-            fd = f(d);
-        }
-    }
-    0.5 * (lo + hi)
+    golden_to(f, lo, hi, 1e-3)
 }
 
 /// The located bore edge of one normal.
@@ -287,7 +264,7 @@ pub fn estimate_sigma(profiles: &[Profile]) -> Option<f64> {
             let node = (0..=14)
                 .map(|k| 0.5 + 0.25 * k as f64)
                 .min_by(|&a, &b| res(a).total_cmp(&res(b)))?;
-            let s = golden_to((node - 0.25).max(0.5), (node + 0.25).min(4.0), 0.01, res);
+            let s = golden_to(res, (node - 0.25).max(0.5), (node + 0.25).min(4.0), 0.01);
             res(s).is_finite().then_some(s)
         })
         .collect();
