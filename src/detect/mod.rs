@@ -1362,7 +1362,8 @@ fn refine_subpixel(
 pub const MODEL_WIDTH_PX: f64 = 1.8;
 
 /// The blurred-step model pass (spec/detector.md, "Blurred edges on a sloping background"),
-/// when the edge is wider than [`MODEL_WIDTH_PX`]; `None` on a sharp edge.
+/// when the edge is wider than [`MODEL_WIDTH_PX`]; `None` on a sharp edge. `sign` is the
+/// profiles' polarity ([`subpixel::polarity`]).
 //= spec/detector.md#blurred-edges-on-a-sloping-background
 //# When the median edge width over 16 normals exceeds 1.8 px and the two-step pass ("An edge
 //# beside a reflection") does not apply, the edge points MUST be located by the least-squares
@@ -1373,8 +1374,8 @@ fn model_pass(
     img: &GreyImage,
     e: &Ellipse,
     cfg: &DetectorConfig,
+    sign: f64,
 ) -> Result<Option<Refined>, DetectError> {
-    let sign = subpixel::polarity(img, e, cfg.p.subpixel_search_px);
     match edge_model::edge_width(img, e, 16, 6.0, sign) {
         Some(w) if w > MODEL_WIDTH_PX => {}
         _ => return Ok(None),
@@ -1417,9 +1418,9 @@ fn reflection_pass(
     img: &GreyImage,
     e: &Ellipse,
     cfg: &DetectorConfig,
+    sign: f64,
     ring: bool,
 ) -> Result<Option<Refined>, DetectError> {
-    let sign = subpixel::polarity(img, e, cfg.p.subpixel_search_px);
     if !reflection::beside_the_edge(img, e, sign, ring) {
         return Ok(None);
     }
@@ -1697,9 +1698,11 @@ fn detect_impl(
             }
             // Defocus: a wide edge is located by the blurred-step model instead; a sharp one
             // beside a reflection or varying saturation by the two-step model.
-            let model = match reflection_pass(img, &e, cfg, outer.is_some())? {
+            // Both passes sample their profiles with the polarity of the edge of `e`.
+            let sign = subpixel::polarity(img, &e, cfg.p.subpixel_search_px);
+            let model = match reflection_pass(img, &e, cfg, sign, outer.is_some())? {
                 Some(m) => Some(m),
-                None => model_pass(img, &e, cfg)?,
+                None => model_pass(img, &e, cfg, sign)?,
             };
             if let Some(m) = model {
                 fit = Refined {
