@@ -486,10 +486,10 @@ mod tests {
         ((*state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt()
     }
 
-    /// A grey bore (level 100) on a surface of 200, with a ring from 4 px outside the edge
-    /// `ring_step` brighter, drawn by area; with `clip_quarter`, the ring at full scale over a
-    /// quarter of the rim.
-    fn ringed_disc(ring_step: f64, clip_quarter: bool) -> (GreyImage, Ellipse) {
+    /// A grey bore (level 100, radius 60 px) on a surface of 200, with a ring from radius
+    /// `from` to 80 px `ring_step` brighter (at most full scale), drawn by area; with
+    /// `clip_quarter`, the ring at full scale over a quarter of the rim.
+    fn ringed_disc(from: f64, ring_step: f64, clip_quarter: bool) -> (GreyImage, Ellipse) {
         let (w, h) = (200usize, 200usize);
         let e = Ellipse {
             cu: 100.3,
@@ -509,10 +509,10 @@ mod tests {
                         let r = x.hypot(y);
                         acc += if r < 60.0 {
                             100.0
-                        } else if !(64.0..=80.0).contains(&r) {
+                        } else if !(from..=80.0).contains(&r) {
                             200.0
                         } else {
-                            200.0 + ring_step
+                            (200.0 + ring_step).min(255.0)
                         };
                     }
                 }
@@ -530,16 +530,30 @@ mod tests {
         (img, e)
     }
 
+    //= spec/detector.md#an-edge-beside-a-reflection
+    //= type=test
+    //# When, on at least 6 of 32 normals, the level 5-8 px outside the edge differs from the level
+    //# 2-4 px outside by more than 15 % of the edge's step, or between 4 and 28 of the 32 normals
+    //# hold a clipped sample outside the edge (at least 4 when a concentric edge was found outside
+    //# the bore), and the blur of the two-step model estimated over 24 normals is at most 1.8 px,
+    //# the edge points MUST be located by the censored least-squares fit of two blurred steps, with
+    //# one blur for the frame, the bore's edge being the inner step, and refitted by the robust
+    //# fit, in two passes: on every second normal, then on every normal of the first pass's fit.
     #[test]
     fn the_test_fires_on_a_second_step_of_a_quarter_of_the_edge_and_not_of_a_tenth() {
         // A second step of a quarter of the edge's fires, of a tenth does not.
-        let (img, e) = ringed_disc(25.0, false);
+        let (img, e) = ringed_disc(64.0, 25.0, false);
         assert!(beside_the_edge(&img, &e, 1.0, false));
-        let (img, e) = ringed_disc(10.0, false);
+        let (img, e) = ringed_disc(64.0, 10.0, false);
         assert!(!beside_the_edge(&img, &e, 1.0, false));
         // The ring at full scale over a quarter of the rim (partial clipping) fires.
-        let (img, e) = ringed_disc(10.0, true);
+        let (img, e) = ringed_disc(64.0, 10.0, true);
         assert!(beside_the_edge(&img, &e, 1.0, false));
+        // A band at full scale all around from the rim (a saturated chamfer, flat: no second
+        // step within 8 px) fires only beside a concentric edge found outside the bore.
+        let (img, e) = ringed_disc(60.0, 100.0, false);
+        assert!(!beside_the_edge(&img, &e, 1.0, false));
+        assert!(beside_the_edge(&img, &e, 1.0, true));
     }
 
     #[test]
