@@ -1,6 +1,7 @@
 //! Wall-clock timing of the detector on seeded 1296x966 simulator frames, robust to a busy
 //! machine: each method runs `N` times per frame and the minimum and the median are printed
-//! (the minimum approximates an idle core). Stage times of the default pipeline too.
+//! (the minimum approximates an idle core). Stage times of the default pipeline too, with the
+//! tests that decide whether a real-surface pass runs.
 //!
 //! Usage: `cargo run --release --example detect_timing [-- N]`
 
@@ -85,6 +86,18 @@ fn main() {
             time(n, || {
                 detect::geometric::fit_ellipse_robust(&edges, Some(e), &Default::default())
             }),
+        ),
+        // The tests of the real-surface passes (issue 14), which every frame pays.
+        ("polarity", time(n, || subpixel::polarity(img, &e, 5.0))),
+        (
+            "reflection test",
+            time(n, || {
+                detect::reflection::beside_the_edge(img, &e, 1.0, false)
+            }),
+        ),
+        (
+            "edge width test",
+            time(n, || detect::edge_model::edge_width(img, &e, 16, 6.0, 1.0)),
         ),
     ];
     for (name, (lo, med)) in stages {
